@@ -1,0 +1,189 @@
+//! The occupancy grid: one bit per cell, row-major, cell (i, j) at index `j·width + i`.
+//!
+//! Cell (i, j) covers `[origin.x + i·r, origin.x + (i+1)·r) × [origin.y + j·r, origin.y + (j+1)·r)`;
+//! its centre is the search node of the planners.
+
+use crate::Point;
+
+/// A cell address: `i` is the column (x), `j` the row (y).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Cell {
+    pub i: u32,
+    pub j: u32,
+}
+
+impl Cell {
+    pub const fn new(i: u32, j: u32) -> Self {
+        Cell { i, j }
+    }
+}
+
+/// A rectangular occupancy grid.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OccupancyGrid {
+    width: usize,
+    height: usize,
+    origin_x: u64,
+    origin_y: u64,
+    resolution: u64,
+    occupied: Vec<bool>,
+    count: usize,
+}
+
+impl OccupancyGrid {
+    /// An all-free grid of `width × height` cells with lower-left corner `origin`
+    /// and cell size `resolution`.
+    pub fn new(width: usize, height: usize, origin: Point, resolution: f64) -> Self {
+        OccupancyGrid {
+            width,
+            height,
+            origin_x: origin.x.to_bits(),
+            origin_y: origin.y.to_bits(),
+            resolution: resolution.to_bits(),
+            occupied: vec![false; width * height],
+            count: 0,
+        }
+    }
+
+    /// A grid at resolution 1 with origin (0, 0) whose cell (i, j) is occupied when `f(i, j)`.
+    pub fn from_fn(width: usize, height: usize, mut f: impl FnMut(usize, usize) -> bool) -> Self {
+        let mut g = OccupancyGrid::new(width, height, Point::new(0.0, 0.0), 1.0);
+        for j in 0..height {
+            for i in 0..width {
+                if f(i, j) {
+                    g.set(i, j, true);
+                }
+            }
+        }
+        g
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
+    }
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn origin(&self) -> Point {
+        Point::new(f64::from_bits(self.origin_x), f64::from_bits(self.origin_y))
+    }
+    pub fn resolution(&self) -> f64 {
+        f64::from_bits(self.resolution)
+    }
+    /// Number of occupied cells (the paper's N over the whole map).
+    pub fn occupied_count(&self) -> usize {
+        self.count
+    }
+    /// Row-major occupancy, index `j·width + i`.
+    pub fn cells(&self) -> &[bool] {
+        &self.occupied
+    }
+
+    #[inline]
+    pub fn index(&self, i: usize, j: usize) -> usize {
+        j * self.width + i
+    }
+
+    #[inline]
+    pub fn in_bounds(&self, i: i64, j: i64) -> bool {
+        i >= 0 && j >= 0 && (i as usize) < self.width && (j as usize) < self.height
+    }
+
+    /// Whether cell (i, j) is occupied. Cells outside the grid count as occupied.
+    #[inline]
+    pub fn is_occupied(&self, i: i64, j: i64) -> bool {
+        !self.in_bounds(i, j) || self.occupied[self.index(i as usize, j as usize)]
+    }
+
+    #[inline]
+    pub fn is_occupied_cell(&self, c: Cell) -> bool {
+        self.is_occupied(c.i as i64, c.j as i64)
+    }
+
+    pub fn set(&mut self, i: usize, j: usize, value: bool) {
+        let k = self.index(i, j);
+        if self.occupied[k] != value {
+            self.occupied[k] = value;
+            if value {
+                self.count += 1;
+            } else {
+                self.count -= 1;
+            }
+        }
+    }
+
+    /// The centre of cell (i, j) in world coordinates.
+    #[inline]
+    pub fn center(&self, c: Cell) -> Point {
+        let r = self.resolution();
+        let o = self.origin();
+        Point::new(o.x + (c.i as f64 + 0.5) * r, o.y + (c.j as f64 + 0.5) * r)
+    }
+
+    /// The cell containing world point `p` (half-open cells), or `None` outside the grid.
+    /// A point exactly on the outer max edge belongs to the last cell.
+    pub fn cell_of(&self, p: Point) -> Option<Cell> {
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return None;
+        }
+        let r = self.resolution();
+        let o = self.origin();
+        let fx = (p.x - o.x) / r;
+        let fy = (p.y - o.y) / r;
+        let (w, h) = (self.width as f64, self.height as f64);
+        if fx < 0.0 || fy < 0.0 || fx > w || fy > h {
+            return None;
+        }
+        let i = (fx.floor() as usize).min(self.width - 1);
+        let j = (fy.floor() as usize).min(self.height - 1);
+        Some(Cell::new(i as u32, j as u32))
+    }
+
+    /// Fractional grid coordinates of a world point (cell (i, j) spans [i, i+1) × [j, j+1)).
+    #[inline]
+    pub fn to_grid(&self, p: Point) -> (f64, f64) {
+        let r = self.resolution();
+        let o = self.origin();
+        ((p.x - o.x) / r, (p.y - o.y) / r)
+    }
+
+    /// Number of occupied cells in the inclusive cell rectangle spanned by `a` and `b`.
+    pub fn occupied_in_box(&self, a: Cell, b: Cell) -> usize {
+        let (i0, i1) = (a.i.min(b.i) as usize, a.i.max(b.i) as usize);
+        let (j0, j1) = (a.j.min(b.j) as usize, a.j.max(b.j) as usize);
+        (j0..=j1)
+            .map(|j| {
+                let row = &self.occupied[self.index(i0, j)..=self.index(i1, j)];
+                row.iter().filter(|&&o| o).count()
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_start_is_centre_of_cell_zero() {
+        let g = OccupancyGrid::new(50, 50, Point::new(0.0, 0.0), 1.0);
+        assert_eq!(g.cell_of(Point::new(0.5, 0.5)), Some(Cell::new(0, 0)));
+        assert_eq!(g.center(Cell::new(0, 0)), Point::new(0.5, 0.5));
+        assert_eq!(g.cell_of(Point::new(50.0, 50.0)), Some(Cell::new(49, 49)));
+        assert_eq!(g.cell_of(Point::new(50.01, 3.0)), None);
+    }
+
+    #[test]
+    fn counts_occupied_cells_in_a_box() {
+        let g = OccupancyGrid::from_fn(4, 4, |i, j| i == j);
+        assert_eq!(g.occupied_count(), 4);
+        assert_eq!(g.occupied_in_box(Cell::new(0, 0), Cell::new(1, 3)), 2);
+        assert!(g.is_occupied(-1, 0));
+    }
+}

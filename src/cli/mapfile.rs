@@ -1,0 +1,1 @@
+//! Loading a map file for the CLI: the JSON map model (placeholder).
