@@ -166,6 +166,23 @@ impl OccupancyGrid {
     }
 }
 
+/// The occupancy grid in a compact run-length encoding.
+///
+/// Cells are visited row by row from row j = 0 (the row at `bounds.min.y`) to
+/// the top, each row from i = 0 (at `bounds.min.x`) rightwards, i.e. index
+/// `j·width + i`. `runs` holds the lengths of alternating runs of free and
+/// occupied cells, starting with free (so the first run may be 0); the runs
+/// sum to `width · height`.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct RleGrid {
+    pub width: usize,
+    pub height: usize,
+    /// Always `"rle-free-first"`.
+    pub encoding: String,
+    pub runs: Vec<u64>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

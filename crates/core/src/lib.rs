@@ -13,12 +13,16 @@
 
 pub mod astar;
 pub mod clearance;
+pub mod detection;
+pub mod dwa;
+pub mod fusion;
 pub mod geometry;
 pub mod grid;
 pub mod map;
 pub mod movingai;
 pub mod plan;
 pub mod preprocess;
+pub mod sim;
 pub mod smooth;
 
 pub use nalgebra::{Point2, Vector2};

@@ -77,6 +77,28 @@ impl ProcessedMap {
     }
 }
 
+/// The processed map as the CLI prints it and the API returns it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ProcessedMapView {
+    pub name: String,
+    pub bounds: crate::map::Bounds,
+    pub resolution: f64,
+    /// Grid width in cells.
+    pub width: usize,
+    /// Grid height in cells.
+    pub height: usize,
+    /// Occupied cells N.
+    pub occupied: usize,
+    /// Fraction of cells occupied.
+    pub occupied_fraction: f64,
+    pub polygons: Vec<ProcessedPolygon>,
+    /// Preprocessing time in microseconds.
+    pub preprocess_us: u64,
+    /// The occupancy grid in run-length encoding.
+    pub grid: crate::grid::RleGrid,
+}
+
 /// Validates `spec` against `limits` and preprocesses it.
 pub fn preprocess(spec: &MapSpec, limits: &MapLimits) -> Result<ProcessedMap, MapError> {
     let _ = (spec, limits);

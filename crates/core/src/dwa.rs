@@ -1,0 +1,1 @@
+//! (being implemented: planner core part 2)
