@@ -42,6 +42,10 @@ pub struct PlanRequest {
     pub smoothing: bool,
     /// Search budget in expanded nodes.
     pub max_expansions: usize,
+    /// Wall-clock deadline: the search gives up with
+    /// [`PlanError::DeadlineExceeded`] once it passes (checked every few
+    /// thousand expansions). `None`: no deadline.
+    pub deadline: Option<std::time::Instant>,
 }
 
 impl PlanRequest {
@@ -56,6 +60,7 @@ impl PlanRequest {
             max_turn_angle: improved.then_some(DEFAULT_MAX_TURN_ANGLE),
             smoothing: improved,
             max_expansions: DEFAULT_MAX_EXPANSIONS,
+            deadline: None,
         }
     }
 }
@@ -115,6 +120,8 @@ pub enum PlanError {
         nodes_expanded: usize,
         budget: usize,
     },
+    #[error("the search ran past its time budget after {nodes_expanded} expanded nodes")]
+    DeadlineExceeded { nodes_expanded: usize },
     #[error("{field}: {reason}")]
     InvalidParameter { field: &'static str, reason: String },
 }
@@ -144,6 +151,7 @@ impl PlanError {
             PlanError::TooClose { .. } => "too_close",
             PlanError::Unreachable { .. } => "unreachable",
             PlanError::BudgetExceeded { .. } => "budget_exceeded",
+            PlanError::DeadlineExceeded { .. } => "deadline_exceeded",
             PlanError::InvalidParameter { .. } => "invalid_parameter",
         }
     }
