@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# The whole test suite: what the README's test command and .ci/run run.
+#   1. formatting check
+#   2. every Rust test (core unit/property tests, MovingAI sample, CLI, HTTP
+#      integration, end-to-end), built once in release and reused below
+#   3. container files validated (compose spec, hadolint) and the release
+#      binary the image would contain answers /healthz
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=never
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+
+echo "== cargo test (release)"
+cargo test --release --locked --workspace
+
+echo "== containers"
+bash scripts/check-containers.sh
+
+echo "test.sh: all checks passed"
