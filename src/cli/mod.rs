@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub mod healthcheck;
 pub mod mapfile;
 pub mod movingai;
 pub mod plan;
@@ -33,6 +34,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Check standard A* against Moving AI Lab scenarios with known optimal lengths.
     Movingai(movingai::MovingaiArgs),
+    /// Probe a running server's health endpoint (used by the container HEALTHCHECK).
+    Healthcheck(healthcheck::HealthcheckArgs),
 }
 
 /// Exit code for bad input (map file, arguments).
@@ -93,5 +96,6 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => plan::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Movingai(a) => movingai::run(a),
+        Command::Healthcheck(a) => healthcheck::run(a),
     }
 }
