@@ -4,3 +4,4 @@
 //! the CLI and the HTTP service that translate to and from it.
 
 pub mod cli;
+pub mod render;
