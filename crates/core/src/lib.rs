@@ -20,10 +20,13 @@ pub mod geometry;
 pub mod grid;
 pub mod map;
 pub mod movingai;
+pub mod params;
 pub mod plan;
 pub mod preprocess;
 pub mod sim;
 pub mod smooth;
+pub mod window;
+pub mod visibility;
 
 pub use nalgebra::{Point2, Vector2};
 
