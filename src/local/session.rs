@@ -1,0 +1,394 @@
+//! One `/plan/local` connection's state machine: `start` → `ready`, then
+//! `tick` → `command` (one fused-planner step each), `replan` → `ready`,
+//! `stop`. Refused frames become [`FrameError`]s and leave the state as it
+//! was. Sessions share nothing mutable: each owns its planner, its obstacle
+//! memory and its clock; the processed map is shared read-only from the
+//! service's cache.
+
+use super::protocol::{
+    parse_client_frame, ClientFrame, CommandFrame, CommandStatus, FrameError, ReadyFrame,
+    ServerFrame, StartFrame, TickFrame,
+};
+use super::registry::LocalConfig;
+use crate::auth::Owner;
+use crate::cache::CachedMap;
+use crate::error::ApiError;
+use crate::maps::is_map_id;
+use crate::state::AppState;
+use skyplan_core::detection::{Detection, Pose, Velocity};
+use super::shim::FusedPlanner;
+use skyplan_core::map::Coord;
+use skyplan_core::plan::{plan, Algorithm, Plan, PlanRequest};
+use skyplan_core::preprocess::ProcessedMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What the socket loop does after a frame was handled.
+#[derive(Debug)]
+pub enum Answer {
+    /// Send this frame and go on.
+    Frame(ServerFrame),
+    /// `stop`: close with 1000.
+    Stop,
+    /// The server failed in a way the session cannot continue from (1011).
+    Fatal(String),
+}
+
+/// A planned session: the map, the fused planner and the last state seen.
+struct Flight {
+    map: Arc<CachedMap>,
+    planner: FusedPlanner,
+    goal: Coord,
+    /// Pose of the last accepted tick (the start pose before the first).
+    pose: Pose,
+    /// Trajectory points one tick evaluates (n_v × n_ω × steps).
+    work: u64,
+}
+
+/// One connection's state.
+pub struct Session {
+    id: String,
+    state: AppState,
+    owner: Owner,
+    config: Arc<LocalConfig>,
+    flight: Option<Box<Flight>>,
+    last_seq: Option<u64>,
+    ticks: u64,
+}
+
+fn invalid(field: impl Into<String>, message: impl Into<String>) -> FrameError {
+    let field = field.into();
+    FrameError::new(
+        "invalid_parameter",
+        format!("{field}: {}", message.into()),
+        Some(field),
+    )
+}
+
+fn param_error(e: skyplan_core::params::ParamError) -> FrameError {
+    let code = if e.code() == "non_finite" { "non_finite" } else { "invalid_parameter" };
+    FrameError::new(code, e.to_string(), Some(e.field().to_string()))
+}
+
+fn non_finite(field: &str) -> FrameError {
+    FrameError::new(
+        "non_finite",
+        format!("{field}: must be a finite number"),
+        Some(field.to_string()),
+    )
+}
+
+fn check_pose(p: &Pose, field: &str) -> Result<(), FrameError> {
+    for (name, v) in [("x", p.x), ("y", p.y), ("theta", p.theta)] {
+        if !v.is_finite() {
+            return Err(non_finite(&format!("{field}.{name}")));
+        }
+    }
+    Ok(())
+}
+
+/// Turning points of `path` with its ends: the subgoals of a client-given
+/// global path (the same rule the global planner applies to its own).
+pub fn key_nodes_of(path: &[Coord]) -> Vec<Coord> {
+    let mut out = Vec::with_capacity(path.len());
+    if let Some(&first) = path.first() {
+        out.push(first);
+    }
+    for w in path.windows(3) {
+        let (a, b, c) = (w[0].to_point(), w[1].to_point(), w[2].to_point());
+        let (u, v) = (b - a, c - b);
+        let turn = u.perp(&v).atan2(u.dot(&v)).abs();
+        if turn > 1e-9 && u.norm() > 0.0 && v.norm() > 0.0 {
+            out.push(w[1]);
+        }
+    }
+    if path.len() >= 2 {
+        out.push(path[path.len() - 1]);
+    }
+    out
+}
+
+impl Session {
+    pub fn new(id: String, state: AppState, owner: Owner, config: Arc<LocalConfig>) -> Self {
+        Session {
+            id,
+            state,
+            owner,
+            config,
+            flight: None,
+            last_seq: None,
+            ticks: 0,
+        }
+    }
+
+    /// Ticks answered so far.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Handles one text frame.
+    pub async fn handle_text(&mut self, text: &str) -> Result<Answer, FrameError> {
+        match parse_client_frame(text)? {
+            ClientFrame::Start(s) => self.start(*s).await.map(Answer::Frame),
+            ClientFrame::Tick(t) => self.tick(t).await.map(Answer::Frame),
+            ClientFrame::Replan => self.replan().await.map(Answer::Frame),
+            ClientFrame::Stop => Ok(Answer::Stop),
+        }
+    }
+
+    fn not_started(what: &str) -> FrameError {
+        FrameError::new(
+            "not_started",
+            format!("{what} before start: send a start frame first"),
+            None,
+        )
+    }
+
+    /// Plans a global path on the job pool under the service's plan budget.
+    async fn plan_global(
+        &self,
+        map: Arc<ProcessedMapRef>,
+        start: Coord,
+        goal: Coord,
+    ) -> Result<Plan, FrameError> {
+        let mut req = PlanRequest::new(start, goal, Algorithm::Improved);
+        let budget = self.state.config.plan_budget();
+        req.max_expansions = self.state.config.plan_max_expansions;
+        req.deadline = Some(Instant::now() + budget);
+        let deadline = tokio::time::Instant::now() + budget;
+        let planned = self
+            .state
+            .jobs
+            .run("planning", deadline, move || plan(map.get(), &req))
+            .await
+            .map_err(FrameError::from)?;
+        planned.map_err(|e| FrameError::from(ApiError::Plan(e)))
+    }
+
+    async fn start(&mut self, s: StartFrame) -> Result<ServerFrame, FrameError> {
+        check_pose(&s.start, "start")?;
+        if !s.goal.is_finite() {
+            return Err(non_finite("goal"));
+        }
+        s.vehicle.validate("vehicle").map_err(param_error)?;
+        s.params.validate("params").map_err(param_error)?;
+        let work = (s.params.n_v * s.params.n_omega) as u64 * s.params.steps() as u64;
+        if work > self.config.ws_max_tick_work {
+            return Err(invalid(
+                "params",
+                format!(
+                    "n_v × n_omega × horizon/dt = {work} trajectory points per tick is over the server's limit of {}",
+                    self.config.ws_max_tick_work
+                ),
+            ));
+        }
+        if !is_map_id(&s.map_id) {
+            return Err(ApiError::MapNotFound { id: s.map_id }.into());
+        }
+        let map = self
+            .state
+            .load_map(&self.owner, &s.map_id)
+            .await
+            .map_err(FrameError::from)?;
+        let start_xy = Coord::new(s.start.x, s.start.y);
+        let (path, key_nodes) = match s.global_path {
+            Some(path) => {
+                check_given_path(&map.map, &path)?;
+                let keys = key_nodes_of(&path);
+                (path, keys)
+            }
+            None => {
+                let p = self
+                    .plan_global(ProcessedMapRef::cached(map.clone()), start_xy, s.goal)
+                    .await?;
+                (p.path, p.key_nodes)
+            }
+        };
+        let planner = FusedPlanner::new(s.vehicle, s.params, &path, &key_nodes);
+        self.flight = Some(Box::new(Flight {
+            map,
+            planner,
+            goal: s.goal,
+            pose: s.start,
+            work,
+        }));
+        self.last_seq = None;
+        Ok(self.ready(path, key_nodes, s.params.dt))
+    }
+
+    fn ready(&self, global_path: Vec<Coord>, key_nodes: Vec<Coord>, dt: f64) -> ServerFrame {
+        ServerFrame::Ready(ReadyFrame {
+            session_id: self.id.clone(),
+            global_path,
+            key_nodes,
+            dt,
+        })
+    }
+
+    async fn tick(&mut self, t: TickFrame) -> Result<ServerFrame, FrameError> {
+        let Some(flight) = self.flight.as_ref() else {
+            return Err(Self::not_started("tick"));
+        };
+        if let Some(last) = self.last_seq {
+            if t.seq <= last {
+                return Err(FrameError::new(
+                    "seq_not_increasing",
+                    format!("seq {} is not greater than the last seq {last}", t.seq),
+                    Some("seq".into()),
+                ));
+            }
+        }
+        check_pose(&t.pose, "pose")?;
+        for (name, v) in [("velocity.v", t.velocity.v), ("velocity.omega", t.velocity.omega)] {
+            if !v.is_finite() {
+                return Err(non_finite(name));
+            }
+        }
+        // Validate every detection before the planner sees any of them, so
+        // a refused tick changes nothing.
+        for (k, d) in t.detections.iter().enumerate() {
+            d.to_world(&t.pose, k).map_err(|e| {
+                let code = if e.reason.contains("finite") { "non_finite" } else { "invalid_parameter" };
+                FrameError::new(code, e.to_string(), Some(e.field.clone()))
+            })?;
+        }
+        let inline = flight.work <= self.config.ws_inline_tick_work;
+        let seq = t.seq;
+        let mut flight = self.flight.take().expect("checked above");
+        let (flight, cmd) = if inline {
+            let cmd = step(&mut flight, t.pose, t.velocity, &t.detections, seq);
+            (flight, cmd)
+        } else {
+            // A heavy step (many samples, long horizon) goes to the blocking pool.
+            let res = tokio::task::spawn_blocking(move || {
+                let cmd = step(&mut flight, t.pose, t.velocity, &t.detections, seq);
+                (flight, cmd)
+            })
+            .await;
+            match res {
+                Ok(v) => v,
+                Err(_) => {
+                    return Err(FrameError::new("internal", "the planner step failed", None));
+                }
+            }
+        };
+        self.flight = Some(flight);
+        self.last_seq = Some(seq);
+        self.ticks += 1;
+        Ok(ServerFrame::Command(cmd))
+    }
+
+    async fn replan(&mut self) -> Result<ServerFrame, FrameError> {
+        let Some(flight) = self.flight.as_ref() else {
+            return Err(Self::not_started("replan"));
+        };
+        let map = ProcessedMapRef::with_obstacles(flight.map.clone(), &flight.planner);
+        let start = Coord::new(flight.pose.x, flight.pose.y);
+        let goal = flight.goal;
+        let dt = flight.planner.params().dt;
+        let p = self.plan_global(map, start, goal).await?;
+        let flight = self.flight.as_mut().expect("checked above");
+        flight.planner.set_global_path(&p.path, &p.key_nodes);
+        Ok(self.ready(p.path, p.key_nodes, dt))
+    }
+}
+
+/// One tick through the fused planner.
+fn step(
+    flight: &mut Flight,
+    pose: Pose,
+    velocity: Velocity,
+    detections: &[Detection],
+    seq: u64,
+) -> CommandFrame {
+    flight.pose = pose;
+    let out = flight
+        .planner
+        .step(&flight.map.map, pose, velocity, detections);
+    CommandFrame {
+        seq,
+        v: out.command.v,
+        omega: out.command.omega,
+        trajectory: flight.planner.trajectory().to_vec(),
+        subgoal_index: out.subgoal_index,
+        beta_r: out.beta_r,
+        d_min: out.d_min,
+        status: match out.status {
+            skyplan_core::dwa::StepStatus::Tracking => CommandStatus::Tracking,
+            skyplan_core::dwa::StepStatus::Arrived => CommandStatus::Arrived,
+            skyplan_core::dwa::StepStatus::Blocked => CommandStatus::Blocked,
+        },
+    }
+}
+
+/// A map to plan on: the cached one, or a copy with the session's
+/// remembered unknown obstacles rasterized in (for `replan`).
+enum ProcessedMapRef {
+    Cached(Arc<CachedMap>),
+    Owned(Box<ProcessedMap>),
+}
+
+impl ProcessedMapRef {
+    fn cached(m: Arc<CachedMap>) -> Arc<Self> {
+        Arc::new(ProcessedMapRef::Cached(m))
+    }
+    fn with_obstacles(m: Arc<CachedMap>, planner: &FusedPlanner) -> Arc<Self> {
+        if planner.memory().is_empty() {
+            return Self::cached(m);
+        }
+        let mut grid = m.map.grid.clone();
+        skyplan_core::detection::rasterize_capsules(&mut grid, planner.memory().capsules());
+        let mut owned = ProcessedMap::from_grid(&m.map.spec.name, grid);
+        owned.spec = m.map.spec.clone();
+        Arc::new(ProcessedMapRef::Owned(Box::new(owned)))
+    }
+    fn get(&self) -> &ProcessedMap {
+        match self {
+            ProcessedMapRef::Cached(m) => &m.map,
+            ProcessedMapRef::Owned(m) => m,
+        }
+    }
+}
+
+/// A client-given global path: 2 to 100 000 finite points inside the map.
+fn check_given_path(map: &ProcessedMap, path: &[Coord]) -> Result<(), FrameError> {
+    if path.len() < 2 || path.len() > 100_000 {
+        return Err(invalid(
+            "global_path",
+            format!("must have 2 to 100000 points, got {}", path.len()),
+        ));
+    }
+    let b = &map.spec.bounds;
+    for (k, p) in path.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(non_finite(&format!("global_path[{k}]")));
+        }
+        if p.x() < b.min.x() || p.x() > b.max.x() || p.y() < b.min.y() || p.y() > b.max.y() {
+            return Err(FrameError::new(
+                "out_of_bounds",
+                format!("global_path[{k}]: {:?} is outside the map bounds", p.0),
+                Some(format!("global_path[{k}]")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_nodes_are_the_turning_points_with_the_ends() {
+        let path: Vec<Coord> = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 2.0]]
+            .into_iter()
+            .map(Coord)
+            .collect();
+        let k = key_nodes_of(&path);
+        assert_eq!(
+            k,
+            [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 2.0]].map(Coord).to_vec()
+        );
+        assert_eq!(key_nodes_of(&path[..2]).len(), 2);
+    }
+}
