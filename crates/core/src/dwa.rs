@@ -11,16 +11,19 @@
 //!    the predicted points are `p0 + v·A_k(ω)`: the unit-speed displacements
 //!    `A_k` are built once per ω by rotating a heading vector by the
 //!    precomputed (cos ωΔt, sin ωΔt), so no trigonometry runs per point.
-//! 3. A sample is discarded when any predicted point is within
-//!    `radius + v·Δt/2` of an obstacle (that margin covers the arc between
-//!    points), or when it cannot stop before one (Va, eq. 9, with
-//!    dist = trajectory length + end clearance − radius). Clearance is known
+//! 3. A sample is discarded when its predicted arc comes within `radius` of an
+//!    obstacle anywhere (not only at the sampled points), or when it cannot
+//!    stop before one (Va, eq. 9, with dist = trajectory length + end
+//!    clearance − radius). Clearance is known
 //!    map (the map's [`ClearanceField`](crate::clearance::ClearanceField),
 //!    O(1), out of bounds = obstacle) and unknown obstacles (capsules from the
-//!    detections, gap rule applied). The check sphere-traces: a clearance c at
-//!    point k proves the next ⌈(c − margin)/(v·Δt)⌉ − 1 points safe (every
-//!    distance is 1-Lipschitz), and obstacles are sorted by distance from the
-//!    vehicle so a lower bound ends the scan early.
+//!    detections, gap rule applied). The check sphere-traces along the arc:
+//!    every distance is 1-Lipschitz and a point at arc length s with
+//!    clearance c proves the arc within s ± (c − radius) safe, so the next
+//!    point read is the last one already proven safe, and a point is
+//!    accepted only if its own clearance reaches back over any gap left.
+//!    Obstacles are sorted by distance from the vehicle so a lower bound
+//!    (distance from the start − arc length flown) ends the scan early.
 //! 4. G(v, ω) = α·heading + βr·vel + γ·dist_s + λ·dist_d (eq. 15), each term
 //!    divided by its sum over the admissible samples; the largest G wins.
 //!    * heading = (1 + cos Δ)/2 with Δ the angle between the predicted
@@ -30,9 +33,15 @@
 //!      for flying through its subgoal; the cosine form is a monotone
 //!      version of the classic π − |Δ| without atan2.
 //!    * vel = v.
-//!    * dist_s, dist_d = clearance of the trajectory's end point (as the
-//!      paper defines them) to the known map and to unknown obstacles,
-//!      capped at `dist_cap` so open space is neutral.
+//!    * dist_s, dist_d = the free distance along the trajectory to the known
+//!      map and to unknown obstacles: trajectory length + clearance of its
+//!      end point, capped at `dist_cap` so open space is neutral. The paper
+//!      defines them as the end point's clearance alone; that rewards slowing
+//!      down in front of an obstacle (a shorter trajectory ends farther from
+//!      it), which with the heading term parks the vehicle facing the
+//!      obstacle. Adding the length makes the term speed-neutral along a
+//!      straight line (it is then the distance to the obstacle ahead) and
+//!      larger for trajectories that veer away, as in Fox et al.'s DWA.
 //!    * The standard DWA (the baseline) uses a fixed β = β0 and one distance
 //!      term, the clearance to all obstacles, weighted `gamma_standard`.
 //!
@@ -323,7 +332,6 @@ impl DwaPlanner {
         for i in 0..n_v {
             let v = win.v_sample(i, n_v);
             let step_len = v * dt;
-            let margin = radius + 0.5 * step_len;
             let m = self
                 .near
                 .partition_point(|n| n.d0 < v * horizon + cap);
@@ -339,6 +347,8 @@ impl DwaPlanner {
                 let disp = &self.disp[base..base + row];
                 let mut k = 0usize;
                 let mut end = None;
+                // arc length from the start proven to keep clearance > radius
+                let mut covered = 0.0f64;
                 loop {
                     let [ax, ay] = disp[k];
                     let (x, y) = (pos.x + v * ax, pos.y + v * ay);
@@ -365,19 +375,23 @@ impl DwaPlanner {
                         (ke, ue) = (kk, uu);
                         c = ke.min(ue);
                     }
-                    if c <= margin {
+                    // the arc between `covered` and this point is safe when
+                    // this point's clearance reaches back over the gap
+                    if c <= radius + (s_k - covered).max(0.0) {
                         break;
                     }
+                    covered = covered.max(s_k + c - radius);
                     if k == k_end {
                         end = Some((ke, ue));
                         break;
                     }
-                    let jump = if step_len > 0.0 {
-                        ((c - margin) / step_len).ceil() as usize
+                    // next: the last point already proven safe, at least one further
+                    let next = if step_len > 0.0 {
+                        (covered / step_len).floor().min(k_end as f64) as usize
                     } else {
                         k_end
                     };
-                    k = (k + jump.max(1)).min(k_end);
+                    k = next.max(k + 1).min(k_end);
                 }
                 let Some((ke, ue)) = end else { continue };
                 let c_end = ke.min(ue);
@@ -393,9 +407,12 @@ impl DwaPlanner {
                 } else {
                     0.5 * (1.0 + (hx * dx + hy * dy) / dn)
                 };
+                // free distance along the trajectory: length flown + end clearance
+                let length = v * horizon;
+                let free = |c: f64| (length + c).min(cap);
                 let (ds, dd) = match inp.kind {
-                    PlannerKind::Fusion => (ke, ue),
-                    PlannerKind::Dwa => (c_end, 0.0),
+                    PlannerKind::Fusion => (free(ke), free(ue)),
+                    PlannerKind::Dwa => (free(c_end), 0.0),
                 };
                 self.cands.push(Cand {
                     v,

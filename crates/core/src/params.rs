@@ -6,28 +6,31 @@
 //! at 1 km cells (section 6.1), so the defaults below are a fixed-wing/VTOL UAV
 //! in **km and s**: cruising up to 40 m/s (0.04 km/s) — the paper's Table 1
 //! implies an average of about 23–30 m/s (path length / time) — accelerating
-//! at 4 m/s², braking at 6 m/s², turning at up to 0.35 rad/s (20°/s).
+//! at 4 m/s², braking at 6 m/s², turning at up to 0.1 rad/s (5.7°/s,
+//! a 400 m radius at full speed). The yaw-rate limit keeps ω_max · horizon
+//! (3 rad) below π: with longer arcs the predicted trajectories loop and the
+//! heading term can no longer tell a loop from a straight line.
 //! A map in metres needs these scaled by 1000 (speeds, accelerations and
 //! distances; angular values stay).
 //!
 //! | field | default | meaning |
 //! |---|---|---|
 //! | `vehicle.v_min`, `v_max` | 0, 0.04 | linear speed range Vs (eq. 8); 0 = may hover |
-//! | `vehicle.omega_min`, `omega_max` | −0.35, 0.35 | yaw-rate range Vs (eq. 8), rad/s |
+//! | `vehicle.omega_min`, `omega_max` | −0.1, 0.1 | yaw-rate range Vs (eq. 8), rad/s: a 0.4 km turn radius at full speed |
 //! | `vehicle.linear_accel`, `linear_decel` | 0.004, 0.006 | v̇a, v̇b (eqs 9, 10, 13) |
-//! | `vehicle.angular_accel`, `angular_decel` | 0.35, 0.35 | ω̇a, ω̇b (eq. 10), rad/s² |
+//! | `vehicle.angular_accel`, `angular_decel` | 0.1, 0.1 | ω̇a, ω̇b (eq. 10), rad/s² |
 //! | `vehicle.radius` | 0.2 | collision envelope: trajectories closer are discarded |
 //! | `dwa.dt` | 1.0 | control period Δt = trajectory integration step (eq. 7) |
 //! | `dwa.horizon` | 30 | prediction time: 30 steps, 1.2 km at full speed |
 //! | `dwa.n_v`, `n_omega` | 20, 40 | samples of the window Vr (eq. 11) |
-//! | `dwa.alpha` | 0.4 | heading weight α (eq. 15) |
-//! | `dwa.beta0` | 0.25 | maximum speed weight β0 (eq. 14) |
+//! | `dwa.alpha` | 0.05 | heading weight α (eq. 15); α, β0 and the distance weight are the classic MATLAB DWA's 0.05 / 0.1 / 0.2 |
+//! | `dwa.beta0` | 0.1 | maximum speed weight β0 (eq. 14) |
 //! | `dwa.eta` | 0.7 | adjustment η (eq. 14): βr = β0·(1 − η) at contact |
 //! | `dwa.n` | 0.12 | n of eq. 13 (map units / s): D_s = n·v_max / v̇b = 0.8 km, the paper's safety threshold |
-//! | `dwa.gamma` | 0.1 | weight γ of dist_s (known obstacles, eq. 15) |
-//! | `dwa.lambda` | 0.4 | weight λ of dist_d (unknown obstacles, eq. 15) |
-//! | `dwa.gamma_standard` | 0.4 | standard DWA: weight of its single distance term |
-//! | `dwa.dist_cap` | 2.0 | distances above this score as this (so open space is neutral) |
+//! | `dwa.gamma` | 0.05 | weight γ of dist_s (known obstacles, eq. 15) |
+//! | `dwa.lambda` | 0.2 | weight λ of dist_d (unknown obstacles, eq. 15) |
+//! | `dwa.gamma_standard` | 0.2 | standard DWA: weight of its single distance term |
+//! | `dwa.dist_cap` | 2.0 | distance terms above this score as this (so open space is neutral) |
 //! | `dwa.expansion_distance` | 0.3 | eq. 12: obstacles with gap ≤ 2× this are merged |
 //! | `dwa.sensor_range` | 3.0 | unknown obstacles are sensed within this range |
 //! | `dwa.subgoal_radius` | 1.0 | a key node counts as reached within this distance |
@@ -68,12 +71,12 @@ impl Default for VehicleParams {
         VehicleParams {
             v_min: 0.0,
             v_max: 0.04,
-            omega_min: -0.35,
-            omega_max: 0.35,
+            omega_min: -0.1,
+            omega_max: 0.1,
             linear_accel: 0.004,
             linear_decel: 0.006,
-            angular_accel: 0.35,
-            angular_decel: 0.35,
+            angular_accel: 0.1,
+            angular_decel: 0.1,
             radius: 0.2,
         }
     }
@@ -132,13 +135,13 @@ impl Default for DwaParams {
             horizon: 30.0,
             n_v: 20,
             n_omega: 40,
-            alpha: 0.4,
-            beta0: 0.25,
+            alpha: 0.05,
+            beta0: 0.1,
             eta: 0.7,
             n: 0.12,
-            gamma: 0.1,
-            lambda: 0.4,
-            gamma_standard: 0.4,
+            gamma: 0.05,
+            lambda: 0.2,
+            gamma_standard: 0.2,
             dist_cap: 2.0,
             expansion_distance: 0.3,
             sensor_range: 3.0,
