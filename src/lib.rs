@@ -6,3 +6,16 @@
 pub mod cli;
 pub mod render;
 pub mod viewer;
+pub mod auth;
+pub mod cache;
+pub mod config;
+pub mod db;
+pub mod error;
+pub mod jobs;
+pub mod maps;
+pub mod metrics;
+pub mod openapi;
+pub mod ops;
+pub mod plan;
+pub mod server;
+pub mod state;

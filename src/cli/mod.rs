@@ -36,6 +36,10 @@ pub enum Command {
     Movingai(movingai::MovingaiArgs),
     /// Probe a running server's health endpoint (used by the container HEALTHCHECK).
     Healthcheck(healthcheck::HealthcheckArgs),
+    /// Run the HTTP service (configuration by flags or SKYPLAN_* environment variables).
+    Serve(Box<crate::config::Config>),
+    /// Print the OpenAPI document (JSON) the service serves at /openapi.json.
+    Openapi,
 }
 
 /// Exit code for bad input (map file, arguments).
@@ -97,5 +101,22 @@ pub fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a),
         Command::Movingai(a) => movingai::run(a),
         Command::Healthcheck(a) => healthcheck::run(a),
+        Command::Serve(config) => serve(*config),
+        Command::Openapi => {
+            print!("{}", crate::openapi::spec_pretty());
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+/// `skyplan serve`: runs the service on a multi-threaded runtime until SIGTERM / Ctrl-C.
+fn serve(config: crate::config::Config) -> ExitCode {
+    let runtime = match tokio::runtime::Builder::new_multi_thread().enable_all().build() {
+        Ok(r) => r,
+        Err(e) => return fail(1, format!("cannot start the async runtime: {e}")),
+    };
+    match runtime.block_on(crate::server::serve(config)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(1, format!("serve: {e:#}")),
     }
 }

@@ -1,0 +1,128 @@
+//! Shared server state, and the one way to get a processed map:
+//! [`AppState::load_map`] (cache first, else rebuilt from the database).
+
+use crate::auth::{ApiKeys, Owner};
+use crate::cache::{CachedMap, MapCache};
+use crate::config::Config;
+use crate::db::Db;
+use crate::error::ApiError;
+use crate::jobs::Jobs;
+use crate::metrics::Metrics;
+use skyplan_core::map::{MapLimits, MapSpec};
+use skyplan_core::preprocess::{preprocess, ProcessedMap};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+/// Everything handlers share (cheap to clone).
+#[derive(Clone)]
+pub struct AppState {
+    pub config: Arc<Config>,
+    pub db: Db,
+    pub cache: Arc<MapCache>,
+    pub metrics: Arc<Metrics>,
+    pub jobs: Jobs,
+    pub keys: Arc<ApiKeys>,
+    /// Open `/plan/local` sessions and their limit.
+    pub sessions: Arc<crate::local::Registry>,
+    /// Per-map locks so concurrent cache misses rebuild a map only once.
+    loading: Arc<Mutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>>,
+}
+
+impl AppState {
+    pub fn new(config: Config, db: Db, keys: ApiKeys) -> Self {
+        let metrics = Arc::new(Metrics::default());
+        AppState {
+            cache: Arc::new(MapCache::new(
+                usize::try_from(config.cache_maps).unwrap_or(usize::MAX),
+                config.cache_max_cells,
+            )),
+            jobs: Jobs::new(config.job_slots(), metrics.clone()),
+            metrics,
+            sessions: Arc::new(crate::local::Registry::new(
+                config.local.ws_max_sessions as usize,
+            )),
+            keys: Arc::new(keys),
+            db,
+            config: Arc::new(config),
+            loading: Arc::default(),
+        }
+    }
+
+    /// The map limits uploads are validated against.
+    pub fn map_limits(&self) -> MapLimits {
+        MapLimits {
+            max_cells: self.config.max_cells,
+        }
+    }
+
+    /// Preprocesses `spec` on the job pool within the preprocessing budget.
+    pub async fn preprocess(&self, spec: MapSpec) -> Result<ProcessedMap, ApiError> {
+        let limits = self.map_limits();
+        let deadline = tokio::time::Instant::now() + self.config.preprocess_budget();
+        let result = self
+            .jobs
+            .run("preprocessing", deadline, move || {
+                preprocess(&spec, &limits)
+            })
+            .await;
+        let result = match result {
+            Ok(Ok(map)) => Ok(map),
+            Ok(Err(e)) => Err(ApiError::InvalidMap(e)),
+            Err(e) => Err(e),
+        };
+        self.metrics.record_preprocess(match &result {
+            Ok(_) => "ok",
+            Err(e) => e.code(),
+        });
+        result
+    }
+
+    /// The processed map `id` of `owner`: from the cache, else rebuilt from
+    /// the stored JSON (once, however many requests ask at the same time).
+    /// Another owner's map is [`ApiError::MapNotFound`], exactly like a missing one.
+    pub async fn load_map(&self, owner: &Owner, id: &str) -> Result<Arc<CachedMap>, ApiError> {
+        if let Some(m) = self.cache.get(owner.as_str(), id) {
+            self.metrics.cache_hit();
+            return Ok(m);
+        }
+        let lock = {
+            let mut loading = self.loading.lock().unwrap_or_else(|p| p.into_inner());
+            loading.entry(id.to_string()).or_default().clone()
+        };
+        let result = {
+            let _guard = lock.lock().await;
+            self.load_map_uncached(owner, id).await
+        };
+        {
+            let mut loading = self.loading.lock().unwrap_or_else(|p| p.into_inner());
+            // Drop the entry once nobody else waits on it.
+            if Arc::strong_count(&lock) <= 2 {
+                loading.remove(id);
+            }
+        }
+        result
+    }
+
+    async fn load_map_uncached(&self, owner: &Owner, id: &str) -> Result<Arc<CachedMap>, ApiError> {
+        // Someone may have rebuilt it while we waited for the lock.
+        if let Some(m) = self.cache.get(owner.as_str(), id) {
+            self.metrics.cache_hit();
+            return Ok(m);
+        }
+        let not_found = || ApiError::MapNotFound { id: id.to_string() };
+        let record = self
+            .db
+            .get_map(owner.as_str(), id)
+            .await?
+            .ok_or_else(not_found)?;
+        self.metrics.cache_miss();
+        let spec: MapSpec = serde_json::from_str(&record.spec)
+            .map_err(|e| ApiError::Internal(format!("stored map {id} is not a valid map: {e}")))?;
+        // The stored spec passed validation when uploaded, but limits may have
+        // been lowered since: then it is reported like any invalid upload.
+        let map = self.preprocess(spec).await?;
+        let cached = Arc::new(CachedMap::new(record.id, record.owner, map));
+        self.cache.insert(cached.clone());
+        Ok(cached)
+    }
+}
