@@ -248,7 +248,7 @@ impl Session {
         // a refused tick changes nothing.
         for (k, d) in t.detections.iter().enumerate() {
             d.to_world(&t.pose, k).map_err(|e| {
-                let code = if e.reason.contains("finite") { "non_finite" } else { "invalid_parameter" };
+                let code = if e.reason == "must be a finite number" { "non_finite" } else { "invalid_parameter" };
                 FrameError::new(code, e.to_string(), Some(e.field.clone()))
             })?;
         }
