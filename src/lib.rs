@@ -19,3 +19,4 @@ pub mod ops;
 pub mod plan;
 pub mod server;
 pub mod state;
+pub mod local;
