@@ -165,9 +165,12 @@ impl Detection {
                 return Err(err("radius", "a circle needs a finite radius > 0".into()))
             }
             (DetectionKind::Point, None) => 0.0,
-            (DetectionKind::Point, Some(r)) if r == 0.0 => 0.0,
+            (DetectionKind::Point, Some(0.0)) => 0.0,
             (DetectionKind::Point, Some(_)) => {
-                return Err(err("radius", "a point has no radius (use kind circle)".into()))
+                return Err(err(
+                    "radius",
+                    "a point has no radius (use kind circle)".into(),
+                ))
             }
         };
         let local = Point::new(self.x, self.y);
@@ -482,13 +485,37 @@ mod tests {
     #[test]
     fn gap_rule_bridges_obstacles_closer_than_twice_the_expansion_distance() {
         let mut m = ObstacleMemory::new(0.3, None);
-        m.insert(Disc { center: Point::new(0.0, 0.0), radius: 0.1 }, 0.0);
-        m.insert(Disc { center: Point::new(0.7, 0.0), radius: 0.1 }, 0.0);
+        m.insert(
+            Disc {
+                center: Point::new(0.0, 0.0),
+                radius: 0.1,
+            },
+            0.0,
+        );
+        m.insert(
+            Disc {
+                center: Point::new(0.7, 0.0),
+                radius: 0.1,
+            },
+            0.0,
+        );
         // gap 0.5 ≤ 0.6: a bridge closes the middle
         assert!(m.distance(Point::new(0.35, 0.0)) <= 0.0);
         let mut far = ObstacleMemory::new(0.3, None);
-        far.insert(Disc { center: Point::new(0.0, 0.0), radius: 0.1 }, 0.0);
-        far.insert(Disc { center: Point::new(0.9, 0.0), radius: 0.1 }, 0.0);
+        far.insert(
+            Disc {
+                center: Point::new(0.0, 0.0),
+                radius: 0.1,
+            },
+            0.0,
+        );
+        far.insert(
+            Disc {
+                center: Point::new(0.9, 0.0),
+                radius: 0.1,
+            },
+            0.0,
+        );
         // gap 0.7 > 0.6: passable
         assert!(far.distance(Point::new(0.45, 0.0)) > 0.3);
     }
@@ -497,7 +524,13 @@ mod tests {
     fn repeated_detections_do_not_grow_the_memory_and_decay_forgets() {
         let mut m = ObstacleMemory::new(0.3, Some(5.0));
         for t in 0..10 {
-            m.insert(Disc { center: Point::new(1.0, 1.0), radius: 0.0 }, t as f64);
+            m.insert(
+                Disc {
+                    center: Point::new(1.0, 1.0),
+                    radius: 0.0,
+                },
+                t as f64,
+            );
         }
         assert_eq!(m.len(), 1);
         m.expire(14.0);
@@ -510,7 +543,14 @@ mod tests {
     #[test]
     fn rasterizes_exactly_the_touched_cells() {
         let mut g = OccupancyGrid::from_fn(5, 5, |_, _| false);
-        rasterize_capsules(&mut g, &[Capsule::new(Point::new(0.5, 2.5), Point::new(3.5, 2.5), 0.2)]);
+        rasterize_capsules(
+            &mut g,
+            &[Capsule::new(
+                Point::new(0.5, 2.5),
+                Point::new(3.5, 2.5),
+                0.2,
+            )],
+        );
         for i in 0..5 {
             assert_eq!(g.is_occupied(i, 2), i <= 3, "cell {i}");
             assert!(!g.is_occupied(i, 1) && !g.is_occupied(i, 3));

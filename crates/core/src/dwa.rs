@@ -122,7 +122,8 @@ pub struct StepOutput {
 
 /// βr of eq. 14 as this crate reads it (see the module docs).
 pub fn adaptive_beta(beta0: f64, eta: f64, d_min: f64, d_s: f64) -> f64 {
-    if !(d_min < d_s) {
+    // also when D_min is NaN
+    if d_min.partial_cmp(&d_s) != Some(std::cmp::Ordering::Less) {
         return beta0;
     }
     let x = (d_min / d_s).max(0.0);
@@ -332,9 +333,7 @@ impl DwaPlanner {
         for i in 0..n_v {
             let v = win.v_sample(i, n_v);
             let step_len = v * dt;
-            let m = self
-                .near
-                .partition_point(|n| n.d0 < v * horizon + cap);
+            let m = self.near.partition_point(|n| n.d0 < v * horizon + cap);
             let near = &self.near[..m];
             // where the heading is read: the point that has covered the distance to the target
             let k_head = if step_len > 0.0 {
@@ -400,7 +399,10 @@ impl DwaPlanner {
                 }
                 let [hx, hy] = self.dir[base + k_head];
                 let [ax, ay] = disp[k_head];
-                let (dx, dy) = (inp.target.x - (pos.x + v * ax), inp.target.y - (pos.y + v * ay));
+                let (dx, dy) = (
+                    inp.target.x - (pos.x + v * ax),
+                    inp.target.y - (pos.y + v * ay),
+                );
                 let dn = (dx * dx + dy * dy).sqrt();
                 let heading = if dn < 1e-12 {
                     1.0

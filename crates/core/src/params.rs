@@ -231,7 +231,12 @@ impl VehicleParams {
         for (name, v) in fields {
             finite(p, name, v)?;
         }
-        range(p, "v_min", self.v_min >= 0.0, format!("must be ≥ 0, got {}", self.v_min))?;
+        range(
+            p,
+            "v_min",
+            self.v_min >= 0.0,
+            format!("must be ≥ 0, got {}", self.v_min),
+        )?;
         range(
             p,
             "v_max",
@@ -242,7 +247,10 @@ impl VehicleParams {
             p,
             "omega_max",
             self.omega_max > self.omega_min,
-            format!("must be > omega_min ({}), got {}", self.omega_min, self.omega_max),
+            format!(
+                "must be > omega_min ({}), got {}",
+                self.omega_min, self.omega_max
+            ),
         )?;
         for (name, v) in &fields[4..] {
             range(p, name, *v > 0.0, format!("must be > 0, got {v}"))?;
@@ -280,7 +288,12 @@ impl DwaParams {
             finite(p, "memory_decay", d)?;
             range(p, "memory_decay", d > 0.0, format!("must be > 0, got {d}"))?;
         }
-        range(p, "dt", self.dt > 0.0, format!("must be > 0, got {}", self.dt))?;
+        range(
+            p,
+            "dt",
+            self.dt > 0.0,
+            format!("must be > 0, got {}", self.dt),
+        )?;
         range(
             p,
             "horizon",
@@ -291,7 +304,12 @@ impl DwaParams {
             ),
         )?;
         for (name, n) in [("n_v", self.n_v), ("n_omega", self.n_omega)] {
-            range(p, name, (1..=200).contains(&n), format!("must be 1..=200, got {n}"))?;
+            range(
+                p,
+                name,
+                (1..=200).contains(&n),
+                format!("must be 1..=200, got {n}"),
+            )?;
         }
         for (name, v) in [
             ("alpha", self.alpha),

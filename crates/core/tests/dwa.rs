@@ -17,11 +17,10 @@ fn open_map(n: usize) -> ProcessedMap {
 /// Exact clearance of `p` to the occupied squares of `map` and to the map edge (brute force).
 fn brute_known(map: &ProcessedMap, p: Point) -> f64 {
     let g = &map.grid;
-    let mut best = p
-        .x
-        .min(g.width() as f64 - p.x)
-        .min(p.y)
-        .min(g.height() as f64 - p.y);
+    let mut best =
+        p.x.min(g.width() as f64 - p.x)
+            .min(p.y)
+            .min(g.height() as f64 - p.y);
     for j in 0..g.height() {
         for i in 0..g.width() {
             if g.cells()[g.index(i, j)] {
@@ -131,7 +130,10 @@ fn unknown_disc_ahead_is_avoided_with_clearance_above_the_radius() {
             3000,
         );
         assert!(ok, "{kind:?}");
-        assert!(clear > VehicleParams::default().radius, "{kind:?} clearance {clear}");
+        assert!(
+            clear > VehicleParams::default().radius,
+            "{kind:?} clearance {clear}"
+        );
     }
 }
 
@@ -162,7 +164,10 @@ fn gap_narrower_than_twice_the_expansion_distance_is_not_flown_through() {
         let crosses = (w[0].x - 10.0) * (w[1].x - 10.0) <= 0.0;
         if crosses {
             let y = w[0].y;
-            assert!(!(9.35..=10.65).contains(&y), "flew between the obstacles at y = {y}");
+            assert!(
+                !(9.35..=10.65).contains(&y),
+                "flew between the obstacles at y = {y}"
+            );
         }
     }
 }
@@ -287,7 +292,7 @@ proptest! {
         let obstacles: Vec<Capsule> = (0..8).map(|k| {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let a = (s >> 11) as f64 / (1u64 << 53) as f64;
-            Capsule::disc(Disc { center: Point::new(x + 3.0 * (a * 6.28 + k as f64).cos(), y + 3.0 * (a * 6.28).sin()), radius: 0.2 * a })
+            Capsule::disc(Disc { center: Point::new(x + 3.0 * (a * std::f64::consts::TAU + k as f64).cos(), y + 3.0 * (a * std::f64::consts::TAU).sin()), radius: 0.2 * a })
         }).collect();
         let mut dwa = DwaPlanner::new(veh, params);
         let c = Velocity::new(cv, cw);
