@@ -111,29 +111,82 @@ fn tagged_variant<'a>(doc: &'a mut Value, name: &str, tag: &str) -> Option<&'a m
     })
 }
 
-/// Adds the constraints the validation of core part 1 enforces.
+/// Adds the constraints the validation of core part 1 enforces
+/// (`skyplan_core::map::validate`): finite numbers of magnitude at most
+/// `MAX_COORDINATE`, a non-blank name of at most `MAX_NAME_CHARS` characters
+/// without control characters, positive resolution and radius, at least 3
+/// polygon vertices and 1 curve segment, |sweep| ≤ 2π, no unknown fields.
 fn add_constraints(doc: &mut Value) {
-    let map = ["components", "schemas", "MapSpec", "properties"];
+    use skyplan_core::map::{MAX_COORDINATE, MAX_NAME_CHARS};
+    let limit = json!(MAX_COORDINATE);
+    let neg_limit = json!(-MAX_COORDINATE);
     set(
         doc,
-        &[&map[..], &["resolution"]].concat(),
-        "exclusiveMinimum",
-        json!(0),
+        &["components", "schemas", "Coord", "items"],
+        "minimum",
+        neg_limit.clone(),
     );
     set(
         doc,
-        &[&map[..], &["bounds"]].concat(),
+        &["components", "schemas", "Coord", "items"],
+        "maximum",
+        limit.clone(),
+    );
+
+    let map = ["components", "schemas", "MapSpec", "properties"];
+    let at = |k: &'static str| -> Vec<&'static str> { [&map[..], &[k]].concat() };
+    set(doc, &at("resolution"), "exclusiveMinimum", json!(0));
+    set(doc, &at("resolution"), "maximum", limit.clone());
+    set(doc, &at("name"), "minLength", json!(1));
+    set(doc, &at("name"), "maxLength", json!(MAX_NAME_CHARS));
+    // Not blank, no control characters (Rust's char::is_control: C0, DEL, C1).
+    set(
+        doc,
+        &at("name"),
+        "pattern",
+        json!("^[^\\u0000-\\u001f\\u007f-\\u009f]*[^\\s\\u0000-\\u001f\\u007f-\\u009f][^\\u0000-\\u001f\\u007f-\\u009f]*$"),
+    );
+    set(
+        doc,
+        &at("bounds"),
         "description",
         json!("The rectangle the map covers; max must exceed min on both axes, and the grid (ceil(width / resolution) × ceil(height / resolution)) must not exceed the server's --max-cells (25 000 000 by default)"),
     );
+    for tag in ["polygon", "circle", "curve"] {
+        if let Some(v) = tagged_variant(doc, "Obstacle", tag) {
+            set(v, &[], "additionalProperties", json!(false));
+        }
+    }
     if let Some(v) = tagged_variant(doc, "Obstacle", "polygon") {
         set(v, &["properties", "vertices"], "minItems", json!(3));
     }
     if let Some(v) = tagged_variant(doc, "Obstacle", "circle") {
         set(v, &["properties", "radius"], "exclusiveMinimum", json!(0));
+        set(v, &["properties", "radius"], "maximum", limit.clone());
     }
     if let Some(v) = tagged_variant(doc, "Obstacle", "curve") {
         set(v, &["properties", "segments"], "minItems", json!(1));
+    }
+    // CurveSegment is externally tagged: exactly one key per segment.
+    if let Some(variants) = doc
+        .pointer_mut("/components/schemas/CurveSegment/oneOf")
+        .and_then(Value::as_array_mut)
+    {
+        for v in variants {
+            set(v, &[], "additionalProperties", json!(false));
+            if v["properties"]["arc"].is_object() {
+                set(
+                    v,
+                    &["properties", "arc"],
+                    "additionalProperties",
+                    json!(false),
+                );
+                let sweep = ["properties", "arc", "properties", "sweep"];
+                set(v, &sweep, "minimum", json!(-std::f64::consts::TAU));
+                set(v, &sweep, "maximum", json!(std::f64::consts::TAU));
+                set(v, &sweep, "not", json!({"const": 0}));
+            }
+        }
     }
 }
 

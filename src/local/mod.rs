@@ -15,7 +15,6 @@
 pub mod protocol;
 pub mod registry;
 pub mod session;
-mod shim;
 
 pub use registry::{LocalConfig, Registry, SessionSlot};
 
@@ -179,14 +178,21 @@ async fn run(mut socket: WebSocket, state: AppState, owner: Owner, slot: Session
         // counts from its end.
         idle.as_mut().reset(Instant::now() + cfg.idle_timeout());
         match answer {
-            Ok(Answer::Frame(f)) => {
+            Ok(Answer::Frames(frames)) => {
                 refused_in_a_row = 0;
-                if !send(&mut socket, &f).await {
+                let mut sent = true;
+                for f in &frames {
+                    sent = sent && send(&mut socket, f).await;
+                }
+                if !sent {
                     break (0, String::new());
                 }
             }
             Ok(Answer::Stop) => break (CLOSE_NORMAL, "stopped".to_string()),
-            Ok(Answer::Fatal(reason)) => break (CLOSE_INTERNAL, reason),
+            Err(e) if e.code == "fatal" => {
+                let _ = send(&mut socket, &e.to_frame()).await;
+                break (CLOSE_INTERNAL, e.message.clone());
+            }
             Err(e) => {
                 refused_in_a_row += 1;
                 if !send(&mut socket, &e.to_frame()).await {

@@ -16,7 +16,7 @@ use crate::error::ApiError;
 use crate::maps::is_map_id;
 use crate::state::AppState;
 use skyplan_core::detection::{Detection, Pose, Velocity};
-use super::shim::FusedPlanner;
+use skyplan_core::fusion::FusedPlanner;
 use skyplan_core::map::Coord;
 use skyplan_core::plan::{plan, Algorithm, Plan, PlanRequest};
 use skyplan_core::preprocess::ProcessedMap;
@@ -26,19 +26,17 @@ use std::time::Instant;
 /// What the socket loop does after a frame was handled.
 #[derive(Debug)]
 pub enum Answer {
-    /// Send this frame and go on.
-    Frame(ServerFrame),
+    /// Send these frames (a `command` may be followed by a `ready` when the
+    /// planner replanned on its own) and go on.
+    Frames(Vec<ServerFrame>),
     /// `stop`: close with 1000.
     Stop,
-    /// The server failed in a way the session cannot continue from (1011).
-    Fatal(String),
 }
 
 /// A planned session: the map, the fused planner and the last state seen.
 struct Flight {
     map: Arc<CachedMap>,
     planner: FusedPlanner,
-    goal: Coord,
     /// Pose of the last accepted tick (the start pose before the first).
     pose: Pose,
     /// Trajectory points one tick evaluates (n_v × n_ω × steps).
@@ -129,9 +127,9 @@ impl Session {
     /// Handles one text frame.
     pub async fn handle_text(&mut self, text: &str) -> Result<Answer, FrameError> {
         match parse_client_frame(text)? {
-            ClientFrame::Start(s) => self.start(*s).await.map(Answer::Frame),
-            ClientFrame::Tick(t) => self.tick(t).await.map(Answer::Frame),
-            ClientFrame::Replan => self.replan().await.map(Answer::Frame),
+            ClientFrame::Start(s) => self.start(*s).await.map(|f| Answer::Frames(vec![f])),
+            ClientFrame::Tick(t) => self.tick(t).await,
+            ClientFrame::Replan => self.replan().await,
             ClientFrame::Stop => Ok(Answer::Stop),
         }
     }
@@ -147,7 +145,7 @@ impl Session {
     /// Plans a global path on the job pool under the service's plan budget.
     async fn plan_global(
         &self,
-        map: Arc<ProcessedMapRef>,
+        map: Arc<CachedMap>,
         start: Coord,
         goal: Coord,
     ) -> Result<Plan, FrameError> {
@@ -159,7 +157,7 @@ impl Session {
         let planned = self
             .state
             .jobs
-            .run("planning", deadline, move || plan(map.get(), &req))
+            .run("planning", deadline, move || plan(&map.map, &req))
             .await
             .map_err(FrameError::from)?;
         planned.map_err(|e| FrameError::from(ApiError::Plan(e)))
@@ -199,7 +197,7 @@ impl Session {
             }
             None => {
                 let p = self
-                    .plan_global(ProcessedMapRef::cached(map.clone()), start_xy, s.goal)
+                    .plan_global(map.clone(), start_xy, s.goal)
                     .await?;
                 (p.path, p.key_nodes)
             }
@@ -208,7 +206,6 @@ impl Session {
         self.flight = Some(Box::new(Flight {
             map,
             planner,
-            goal: s.goal,
             pose: s.start,
             work,
         }));
@@ -225,7 +222,7 @@ impl Session {
         })
     }
 
-    async fn tick(&mut self, t: TickFrame) -> Result<ServerFrame, FrameError> {
+    async fn tick(&mut self, t: TickFrame) -> Result<Answer, FrameError> {
         let Some(flight) = self.flight.as_ref() else {
             return Err(Self::not_started("tick"));
         };
@@ -254,42 +251,73 @@ impl Session {
         }
         let inline = flight.work <= self.config.ws_inline_tick_work;
         let seq = t.seq;
-        let mut flight = self.flight.take().expect("checked above");
-        let (flight, cmd) = if inline {
-            let cmd = step(&mut flight, t.pose, t.velocity, &t.detections, seq);
-            (flight, cmd)
+        let pose = t.pose;
+        let (cmd, needs_replan) = if inline {
+            let flight = self.flight.as_mut().expect("checked above");
+            step(flight, t.pose, t.velocity, &t.detections, seq)
         } else {
             // A heavy step (many samples, long horizon) goes to the blocking pool.
-            let res = tokio::task::spawn_blocking(move || {
-                let cmd = step(&mut flight, t.pose, t.velocity, &t.detections, seq);
-                (flight, cmd)
-            })
-            .await;
-            match res {
-                Ok(v) => v,
-                Err(_) => {
-                    return Err(FrameError::new("internal", "the planner step failed", None));
-                }
-            }
+            self.blocking(move |f| step(f, t.pose, t.velocity, &t.detections, seq))
+                .await?
         };
-        self.flight = Some(flight);
         self.last_seq = Some(seq);
         self.ticks += 1;
-        Ok(ServerFrame::Command(cmd))
+        let mut frames = vec![ServerFrame::Command(cmd)];
+        if needs_replan {
+            // As the simulator does: the way has been blocked for
+            // `replan_after`, so replan now (the command above was computed
+            // on the old path) and tell the client with a new `ready`.
+            let replanned = self.blocking(move |f| f.planner.replan(&f.map.map, pose)).await?;
+            match replanned {
+                Ok(p) => frames.push(self.ready_for(p)),
+                Err(e) => tracing::debug!(session = %self.id, error = %e, "automatic replan failed; keeping the path"),
+            }
+        }
+        Ok(Answer::Frames(frames))
     }
 
-    async fn replan(&mut self) -> Result<ServerFrame, FrameError> {
-        let Some(flight) = self.flight.as_ref() else {
+    /// Runs `f` on the flight on the blocking pool (global replanning and
+    /// heavy steps), then puts the flight back.
+    async fn blocking<R: Send + 'static>(
+        &mut self,
+        f: impl FnOnce(&mut Flight) -> R + Send + 'static,
+    ) -> Result<R, FrameError> {
+        let mut flight = self.flight.take().ok_or_else(|| Self::not_started("tick"))?;
+        match tokio::task::spawn_blocking(move || {
+            let r = f(&mut flight);
+            (flight, r)
+        })
+        .await
+        {
+            Ok((flight, r)) => {
+                self.flight = Some(flight);
+                Ok(r)
+            }
+            // The planner state is gone with the panicked task.
+            Err(_) => Err(FrameError::new("fatal", "the planner failed; start a new session", None)),
+        }
+    }
+
+    fn ready_for(&self, p: Plan) -> ServerFrame {
+        let dt = self.flight.as_ref().map_or(1.0, |f| f.planner.params().dt);
+        self.ready(p.path, p.key_nodes, dt)
+    }
+
+    /// `replan`: the core's global replan ([`FusedPlanner::replan`]: the map
+    /// grid with the remembered unknown obstacles rasterized in) from the
+    /// last pose, answered by a new `ready`.
+    async fn replan(&mut self) -> Result<Answer, FrameError> {
+        if self.flight.is_none() {
             return Err(Self::not_started("replan"));
-        };
-        let map = ProcessedMapRef::with_obstacles(flight.map.clone(), &flight.planner);
-        let start = Coord::new(flight.pose.x, flight.pose.y);
-        let goal = flight.goal;
-        let dt = flight.planner.params().dt;
-        let p = self.plan_global(map, start, goal).await?;
-        let flight = self.flight.as_mut().expect("checked above");
-        flight.planner.set_global_path(&p.path, &p.key_nodes);
-        Ok(self.ready(p.path, p.key_nodes, dt))
+        }
+        let planned = self
+            .blocking(|f| {
+                let pose = f.pose;
+                f.planner.replan(&f.map.map, pose)
+            })
+            .await?;
+        let p = planned.map_err(|e| FrameError::from(ApiError::Plan(e)))?;
+        Ok(Answer::Frames(vec![self.ready_for(p)]))
     }
 }
 
@@ -300,12 +328,12 @@ fn step(
     velocity: Velocity,
     detections: &[Detection],
     seq: u64,
-) -> CommandFrame {
+) -> (CommandFrame, bool) {
     flight.pose = pose;
     let out = flight
         .planner
         .step(&flight.map.map, pose, velocity, detections);
-    CommandFrame {
+    let cmd = CommandFrame {
         seq,
         v: out.command.v,
         omega: out.command.omega,
@@ -318,36 +346,8 @@ fn step(
             skyplan_core::dwa::StepStatus::Arrived => CommandStatus::Arrived,
             skyplan_core::dwa::StepStatus::Blocked => CommandStatus::Blocked,
         },
-    }
-}
-
-/// A map to plan on: the cached one, or a copy with the session's
-/// remembered unknown obstacles rasterized in (for `replan`).
-enum ProcessedMapRef {
-    Cached(Arc<CachedMap>),
-    Owned(Box<ProcessedMap>),
-}
-
-impl ProcessedMapRef {
-    fn cached(m: Arc<CachedMap>) -> Arc<Self> {
-        Arc::new(ProcessedMapRef::Cached(m))
-    }
-    fn with_obstacles(m: Arc<CachedMap>, planner: &FusedPlanner) -> Arc<Self> {
-        if planner.memory().is_empty() {
-            return Self::cached(m);
-        }
-        let mut grid = m.map.grid.clone();
-        skyplan_core::detection::rasterize_capsules(&mut grid, planner.memory().capsules());
-        let mut owned = ProcessedMap::from_grid(&m.map.spec.name, grid);
-        owned.spec = m.map.spec.clone();
-        Arc::new(ProcessedMapRef::Owned(Box::new(owned)))
-    }
-    fn get(&self) -> &ProcessedMap {
-        match self {
-            ProcessedMapRef::Cached(m) => &m.map,
-            ProcessedMapRef::Owned(m) => m,
-        }
-    }
+    };
+    (cmd, out.needs_replan)
 }
 
 /// A client-given global path: 2 to 100 000 finite points inside the map.

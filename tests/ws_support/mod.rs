@@ -151,6 +151,8 @@ pub struct Flown {
     /// Smallest distance from the vehicle centre to a hidden obstacle's surface.
     pub min_hidden_clearance: f64,
     pub commands: Vec<Value>,
+    /// `ready` frames received after commands (automatic replans).
+    pub replans: Vec<Value>,
 }
 
 /// Flies a started session: integrates each command with the unicycle for
@@ -169,6 +171,7 @@ pub async fn fly(
     let mut vel = Velocity::new(0.0, 0.0);
     let mut poses = vec![pose];
     let mut commands = Vec::new();
+    let mut replans = Vec::new();
     let mut min_hidden = f64::INFINITY;
     for seq in 1..=max_ticks {
         let mut detections = Vec::new();
@@ -199,7 +202,12 @@ pub async fn fly(
             }),
         )
         .await;
-        let c = recv(ws).await;
+        let mut c = recv(ws).await;
+        // A `ready` after a command: the planner replanned on its own.
+        while c["type"] == "ready" {
+            replans.push(c);
+            c = recv(ws).await;
+        }
         assert_eq!(c["type"], "command", "{c}");
         assert_eq!(c["seq"], seq as u64);
         let status = c["status"].as_str().unwrap().to_string();
@@ -212,6 +220,7 @@ pub async fn fly(
                 poses,
                 min_hidden_clearance: min_hidden,
                 commands,
+                replans,
             };
         }
         pose = unicycle(pose, vel, dt);
@@ -223,6 +232,7 @@ pub async fn fly(
         poses,
         min_hidden_clearance: min_hidden,
         commands,
+        replans,
     }
 }
 
