@@ -1,11 +1,16 @@
 //! Global planning requests and results: standard A* and the paper's improved
 //! A* (section 3), with safety distance, turning-angle limit and Floyd smoothing.
 //!
-//! OWNER: astar helper — implement [`plan`].
 
+use crate::astar::{SearchError, SearchParams, SearchSpace, Weighting};
+use crate::grid::Cell;
 use crate::map::Coord;
 use crate::preprocess::ProcessedMap;
+use crate::smooth::{floyd_smooth, path_length, turn_angle, turn_stats, ANGLE_EPS};
+use crate::visibility::{point_clearance, segment_clear, segment_clearance};
+use crate::Point;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// Which global planner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
@@ -167,8 +172,317 @@ impl PlanError {
     }
 }
 
-/// Plans a global path on a processed map.
+/// Plans a global path on a processed map, reusing this thread's search
+/// buffers (see [`Planner`]).
 pub fn plan(map: &ProcessedMap, req: &PlanRequest) -> Result<Plan, PlanError> {
-    let _ = (map, req);
-    unimplemented!("astar helper")
+    thread_local! {
+        static PLANNER: std::cell::RefCell<Planner> = std::cell::RefCell::new(Planner::new());
+    }
+    PLANNER.with(|p| match p.try_borrow_mut() {
+        Ok(mut planner) => planner.plan(map, req),
+        Err(_) => Planner::new().plan(map, req),
+    })
+}
+
+/// Obstacle coefficient K (eq. 1) for a start–goal pair: the occupied cells N
+/// in the inclusive start–goal cell box divided by the box area
+/// |Δi|·|Δj| (cells). When start and goal share a row or a column that area is
+/// 0; then the inclusive area (|Δi|+1)·(|Δj|+1) is used, so a single row or
+/// column is well defined. K is clamped into the open interval (0, 1) as the
+/// paper requires, to [`K_MIN`, `K_MAX`].
+pub fn obstacle_coefficient(grid: &crate::grid::OccupancyGrid, start: Cell, goal: Cell) -> f64 {
+    let n = grid.occupied_in_box(start, goal) as f64;
+    let di = start.i.abs_diff(goal.i) as f64;
+    let dj = start.j.abs_diff(goal.j) as f64;
+    let area = if di == 0.0 || dj == 0.0 {
+        (di + 1.0) * (dj + 1.0)
+    } else {
+        di * dj
+    };
+    (n / area).clamp(K_MIN, K_MAX)
+}
+
+/// Lower clamp of K.
+pub const K_MIN: f64 = 1e-6;
+/// Upper clamp of K.
+pub const K_MAX: f64 = 1.0 - 1e-6;
+
+/// Heuristic weight π/2 − arctan K of eq. (2).
+pub fn heuristic_weight(k: f64) -> f64 {
+    std::f64::consts::FRAC_PI_2 - k.atan()
+}
+
+/// A global planner holding reusable search buffers: one per thread or
+/// worker; [`plan`] keeps one per thread.
+#[derive(Debug, Default)]
+pub struct Planner {
+    space: SearchSpace,
+}
+
+impl Planner {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Plans on `map` (see [`plan`]).
+    ///
+    /// Start and goal snap to the centres of their cells for the search; the
+    /// returned path begins at the given start point and ends at the given
+    /// goal point. When a point is not its cell centre, the stub to the
+    /// centre (or, if clear and within the turn limit, straight to the next
+    /// node) is checked exactly for clearance; a stub that cannot keep the
+    /// safety distance is reported as [`PlanError::TooClose`]. The heading
+    /// search constrains turns between grid moves; a stub's own turn is
+    /// reported in `max_turn_angle` like every other turn.
+    pub fn plan(&mut self, map: &ProcessedMap, req: &PlanRequest) -> Result<Plan, PlanError> {
+        let t0 = Instant::now();
+        validate(req)?;
+        let grid = &map.grid;
+        let field = &map.clearance;
+        let d = req.safety_distance;
+        let start_cell = endpoint_cell(map, req.start, Endpoint::Start, d)?;
+        let goal_cell = endpoint_cell(map, req.goal, Endpoint::Goal, d)?;
+
+        let (weighting, k, w) = match req.algorithm {
+            Algorithm::Standard => (Weighting::Standard, None, None),
+            Algorithm::Improved => {
+                let k = obstacle_coefficient(grid, start_cell, goal_cell);
+                let w = heuristic_weight(k);
+                (
+                    Weighting::Improved {
+                        heuristic_weight: w,
+                    },
+                    Some(k),
+                    Some(w),
+                )
+            }
+        };
+        let max_turn_steps = req.max_turn_angle.map(|a| {
+            ((a + ANGLE_EPS) / std::f64::consts::FRAC_PI_4)
+                .floor()
+                .min(4.0) as u8
+        });
+        let params = SearchParams {
+            start: start_cell,
+            goal: goal_cell,
+            safety_distance: d,
+            max_turn_steps,
+            weighting,
+            max_expansions: req.max_expansions,
+            deadline: req.deadline,
+        };
+        let out = self
+            .space
+            .search(grid, field, &params)
+            .map_err(|e| match e {
+                SearchError::Unreachable { nodes_expanded } => {
+                    PlanError::Unreachable { nodes_expanded }
+                }
+                SearchError::BudgetExceeded { nodes_expanded } => PlanError::BudgetExceeded {
+                    nodes_expanded,
+                    budget: req.max_expansions,
+                },
+                SearchError::DeadlineExceeded { nodes_expanded } => {
+                    PlanError::DeadlineExceeded { nodes_expanded }
+                }
+            })?;
+
+        let centres: Vec<Point> = out.cells.iter().map(|&c| grid.center(c)).collect();
+        let mut path = attach_endpoints(map, &centres, req)?;
+        if req.smoothing {
+            path = floyd_smooth(grid, field, &path, d, req.max_turn_angle);
+        }
+        let key = key_nodes(&path);
+        let (turns, max_turn) = turn_stats(&path);
+        let min_clearance = path_clearance(map, &path);
+        Ok(Plan {
+            algorithm: req.algorithm,
+            length: path_length(&path),
+            path: path.iter().map(|&p| Coord::from(p)).collect(),
+            grid_path: out.cells.iter().map(|c| [c.i, c.j]).collect(),
+            key_nodes: key.into_iter().map(Coord::from).collect(),
+            turns,
+            max_turn_angle: max_turn,
+            min_clearance,
+            nodes_expanded: out.nodes_expanded,
+            planning_time_us: t0.elapsed().as_micros() as u64,
+            obstacle_coefficient: k,
+            heuristic_weight: w,
+        })
+    }
+}
+
+fn validate(req: &PlanRequest) -> Result<(), PlanError> {
+    let bad =
+        |field: &'static str, reason: String| Err(PlanError::InvalidParameter { field, reason });
+    if !req.start.is_finite() {
+        return bad(
+            "start",
+            format!("coordinates must be finite, got {:?}", req.start.0),
+        );
+    }
+    if !req.goal.is_finite() {
+        return bad(
+            "goal",
+            format!("coordinates must be finite, got {:?}", req.goal.0),
+        );
+    }
+    if !(req.safety_distance.is_finite() && req.safety_distance >= 0.0) {
+        return bad(
+            "safety_distance",
+            format!("must be a finite number ≥ 0, got {}", req.safety_distance),
+        );
+    }
+    if let Some(a) = req.max_turn_angle {
+        if !(a.is_finite() && a > 0.0 && a <= std::f64::consts::PI) {
+            return bad(
+                "max_turn_angle",
+                format!("must be in (0, π] radians, got {a}"),
+            );
+        }
+    }
+    if req.max_expansions == 0 {
+        return bad("max_expansions", "must be at least 1".into());
+    }
+    Ok(())
+}
+
+/// The cell of an endpoint, checked: inside the grid, not occupied, centre
+/// and point both with clearance > D.
+fn endpoint_cell(map: &ProcessedMap, p: Coord, which: Endpoint, d: f64) -> Result<Cell, PlanError> {
+    let grid = &map.grid;
+    let cell = grid
+        .cell_of(p.to_point())
+        .ok_or(PlanError::OutOfBounds { which, point: p })?;
+    if grid.is_occupied_cell(cell) {
+        return Err(PlanError::Blocked { which, point: p });
+    }
+    let idx = grid.index(cell.i as usize, cell.j as usize);
+    let too_close = |clearance: f64| PlanError::TooClose {
+        which,
+        point: p,
+        clearance,
+        safety_distance: d,
+    };
+    if !map.clearance.exceeds(idx, d) {
+        return Err(too_close(map.clearance.at_index(idx)));
+    }
+    if grid.center(cell) != p.to_point() {
+        let c = point_clearance(grid, &map.clearance, p.to_point());
+        if c <= d {
+            return Err(too_close(c));
+        }
+    }
+    Ok(cell)
+}
+
+/// Replaces the first and last cell centres by the requested points (see
+/// [`Planner::plan`]).
+fn attach_endpoints(
+    map: &ProcessedMap,
+    centres: &[Point],
+    req: &PlanRequest,
+) -> Result<Vec<Point>, PlanError> {
+    let (grid, field, d) = (&map.grid, &map.clearance, req.safety_distance);
+    let limit = req.max_turn_angle.map_or(f64::INFINITY, |a| a + ANGLE_EPS);
+    let s = req.start.to_point();
+    let g = req.goal.to_point();
+    let mut path: Vec<Point> = Vec::with_capacity(centres.len() + 2);
+    path.push(s);
+    path.extend_from_slice(centres);
+    path.push(g);
+    let tail_ok = |path: &[Point], from: usize, to: usize| -> bool {
+        segment_clear(grid, field, path[from], path[to], d)
+    };
+    // Start side: path = [s, c0, c1, ...].
+    if path[1] == s {
+        path.remove(1);
+    } else {
+        if !tail_ok(&path, 0, 1) {
+            return Err(PlanError::TooClose {
+                which: Endpoint::Start,
+                point: req.start,
+                clearance: segment_clearance(grid, field, s, path[1]),
+                safety_distance: d,
+            });
+        }
+        let n = path.len();
+        if n >= 3 {
+            let turn_ok = n < 4 || turn_angle(s, path[2], path[3]) <= limit;
+            if turn_ok && tail_ok(&path, 0, 2) {
+                path.remove(1);
+            }
+        }
+    }
+    // Goal side: path = [..., c_{n-1}, c_n, g].
+    let n = path.len();
+    if path[n - 2] == g {
+        path.remove(n - 2);
+    } else {
+        if !tail_ok(&path, n - 2, n - 1) {
+            return Err(PlanError::TooClose {
+                which: Endpoint::Goal,
+                point: req.goal,
+                clearance: segment_clearance(grid, field, path[n - 2], g),
+                safety_distance: d,
+            });
+        }
+        if n >= 3 {
+            let turn_ok = n < 4 || turn_angle(path[n - 4], path[n - 3], g) <= limit;
+            if turn_ok && tail_ok(&path, n - 3, n - 1) {
+                path.remove(n - 2);
+            }
+        }
+    }
+    if path.len() == 2 && path[0] == path[1] {
+        path.pop();
+    }
+    Ok(path)
+}
+
+/// Start, every turning point, goal.
+fn key_nodes(path: &[Point]) -> Vec<Point> {
+    let mut out = Vec::new();
+    if let Some(&first) = path.first() {
+        out.push(first);
+    }
+    for w in path.windows(3) {
+        if turn_angle(w[0], w[1], w[2]) > ANGLE_EPS {
+            out.push(w[1]);
+        }
+    }
+    if path.len() >= 2 {
+        out.push(*path.last().unwrap());
+    }
+    out
+}
+
+/// Exact minimum distance from the path (nodes and edges) to an occupied cell.
+fn path_clearance(map: &ProcessedMap, path: &[Point]) -> f64 {
+    let (grid, field) = (&map.grid, &map.clearance);
+    if path.len() == 1 {
+        return point_clearance(grid, field, path[0]);
+    }
+    let mut best = f64::INFINITY;
+    for w in path.windows(2) {
+        let c = match adjacent_centres(grid, w[0], w[1]) {
+            Some((a, dir)) => crate::visibility::grid_move_clearance(grid, field, a, dir),
+            None => segment_clearance(grid, field, w[0], w[1]),
+        };
+        best = best.min(c);
+    }
+    best
+}
+
+/// When `a` and `b` are centres of 8-adjacent cells: the cell of `a` and the direction.
+fn adjacent_centres(grid: &crate::grid::OccupancyGrid, a: Point, b: Point) -> Option<(Cell, u8)> {
+    let ca = grid.cell_of(a)?;
+    let cb = grid.cell_of(b)?;
+    if grid.center(ca) != a || grid.center(cb) != b {
+        return None;
+    }
+    let di = cb.i as i32 - ca.i as i32;
+    let dj = cb.j as i32 - ca.j as i32;
+    let dir = crate::astar::DIRS.iter().position(|&x| x == (di, dj))?;
+    Some((ca, dir as u8))
 }
