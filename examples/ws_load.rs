@@ -181,15 +181,13 @@ async fn session(
         stats.lock().await.failed_sessions += 1;
         return;
     }
-    let mut dt = 1.0;
     // Wait for ready.
-    loop {
+    let dt = loop {
         match ws.next().await {
             Some(Ok(Message::Text(t))) => {
                 let v: Value = serde_json::from_str(t.as_str()).unwrap_or(Value::Null);
                 if v["type"] == "ready" {
-                    dt = v["dt"].as_f64().unwrap_or(1.0);
-                    break;
+                    break v["dt"].as_f64().unwrap_or(1.0);
                 }
                 stats.lock().await.failed_sessions += 1;
                 return;
@@ -200,7 +198,7 @@ async fn session(
                 return;
             }
         }
-    }
+    };
     let period = Duration::from_secs_f64(1.0 / args.hz);
     // Spread the sessions' ticks over the period.
     let offset = period.mul_f64((k as f64 * 0.618_033_988_75).fract());
