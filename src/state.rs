@@ -55,9 +55,17 @@ impl AppState {
         }
     }
 
-    /// Preprocesses `spec` on the job pool within the preprocessing budget.
+    /// Preprocesses an uploaded `spec` on the job pool within the
+    /// preprocessing budget, validating it against the configured limits.
     pub async fn preprocess(&self, spec: MapSpec) -> Result<ProcessedMap, ApiError> {
-        let limits = self.map_limits();
+        self.preprocess_with(spec, self.map_limits()).await
+    }
+
+    async fn preprocess_with(
+        &self,
+        spec: MapSpec,
+        limits: MapLimits,
+    ) -> Result<ProcessedMap, ApiError> {
         let deadline = tokio::time::Instant::now() + self.config.preprocess_budget();
         let result = self
             .jobs
@@ -118,9 +126,21 @@ impl AppState {
         self.metrics.cache_miss();
         let spec: MapSpec = serde_json::from_str(&record.spec)
             .map_err(|e| ApiError::Internal(format!("stored map {id} is not a valid map: {e}")))?;
-        // The stored spec passed validation when uploaded, but limits may have
-        // been lowered since: then it is reported like any invalid upload.
-        let map = self.preprocess(spec).await?;
+        // The stored spec passed validation when it was uploaded; a cell limit
+        // lowered since then does not make a stored map disappear (it was
+        // accepted; the cache bounds memory). Any other rejection means the
+        // validation rules changed under stored data: a server-side problem.
+        let limits = MapLimits {
+            max_cells: u64::MAX,
+        };
+        let map = match self.preprocess_with(spec, limits).await {
+            Err(ApiError::InvalidMap(e)) => {
+                return Err(ApiError::Internal(format!(
+                    "stored map {id} no longer passes validation: {e}"
+                )))
+            }
+            other => other?,
+        };
         let cached = Arc::new(CachedMap::new(record.id, record.owner, map));
         self.cache.insert(cached.clone());
         Ok(cached)

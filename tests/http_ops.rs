@@ -197,3 +197,20 @@ async fn maps_survive_a_restart_on_the_same_database_file() {
     );
     s.stop().await;
 }
+
+#[tokio::test]
+async fn a_lowered_cell_limit_does_not_hide_stored_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("skyplan.db");
+    let s = TestServer::start_on(&db, |_| {}).await;
+    let id = s.upload(&small_map(), None).await;
+    s.stop().await;
+
+    let s = TestServer::start_on(&db, |c| c.max_cells = 100).await;
+    assert_eq!(s.get(&format!("/maps/{id}")).await.status(), StatusCode::OK);
+    // New uploads of that size are refused.
+    let mut m = small_map();
+    m["name"] = json!("another");
+    assert_problem(s.post_json("/maps", &m).await, 422, "too_many_cells").await;
+    s.stop().await;
+}
