@@ -105,11 +105,11 @@ pub struct Plan {
 /// Why no plan was produced. Each kind is distinct.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
-    #[error("{which}: {point:?} is outside the map bounds")]
+    #[error("{which}: ({}, {}) is outside the map bounds", point.x(), point.y())]
     OutOfBounds { which: Endpoint, point: Coord },
-    #[error("{which}: {point:?} lies in an occupied cell")]
+    #[error("{which}: ({}, {}) lies in an occupied cell", point.x(), point.y())]
     Blocked { which: Endpoint, point: Coord },
-    #[error("{which}: {point:?} is within the safety distance {safety_distance} of an obstacle (clearance {clearance})")]
+    #[error("{which}: ({}, {}) is within the safety distance {safety_distance} of an obstacle (clearance {clearance:.4})", point.x(), point.y())]
     TooClose {
         which: Endpoint,
         point: Coord,
