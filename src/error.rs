@@ -479,6 +479,32 @@ mod tests {
         assert_eq!(e.code(), "malformed_json");
     }
 
+    #[tokio::test]
+    async fn a_panicking_handler_becomes_a_500_problem() {
+        use tower::ServiceExt;
+        async fn boom() -> &'static str {
+            panic!("handler bug")
+        }
+        let app = axum::Router::new()
+            .route("/boom", axum::routing::get(boom))
+            .layer(tower_http::catch_panic::CatchPanicLayer::custom(
+                panic_response,
+            ));
+        let res = app
+            .oneshot(Request::get("/boom").body(Body::empty()).unwrap())
+            .await
+            .unwrap();
+        assert_eq!(res.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(res.headers()[header::CONTENT_TYPE], PROBLEM_JSON);
+        let body = axum::body::to_bytes(res.into_body(), 4096).await.unwrap();
+        let p: Problem = serde_json::from_slice(&body).unwrap();
+        assert_eq!(p.code, "internal");
+        assert!(
+            !p.detail.contains("handler bug"),
+            "panic messages are not leaked"
+        );
+    }
+
     #[test]
     fn problem_type_ends_with_the_code() {
         let p = ApiError::Plan(PlanError::Unreachable { nodes_expanded: 3 }).problem();

@@ -214,3 +214,36 @@ async fn a_lowered_cell_limit_does_not_hide_stored_maps() {
     assert_problem(s.post_json("/maps", &m).await, 422, "too_many_cells").await;
     s.stop().await;
 }
+
+#[tokio::test]
+async fn shutdown_lets_an_in_flight_request_finish() {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let s = TestServer::start(|_| {}).await;
+    let body = small_map().to_string();
+    let (head, tail) = body.split_at(body.len() / 2);
+    let mut conn = tokio::net::TcpStream::connect(s.addr).await.unwrap();
+    let request_head = format!(
+        "POST /maps HTTP/1.1\r\nhost: test\r\ncontent-type: application/json\r\ncontent-length: {}\r\n\r\n{head}",
+        body.len()
+    );
+    conn.write_all(request_head.as_bytes()).await.unwrap();
+    conn.flush().await.unwrap();
+    // The server is now inside the handler, waiting for the rest of the body.
+    // Ask it to stop: it must finish this request before it exits.
+    let addr = s.addr;
+    let stopping = tokio::spawn(s.stop());
+    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    assert!(
+        !stopping.is_finished(),
+        "shutdown waits for the in-flight request"
+    );
+    // New connections are refused once shutdown has begun.
+    assert!(tokio::net::TcpStream::connect(addr).await.is_err());
+    conn.write_all(tail.as_bytes()).await.unwrap();
+    let mut answer = vec![0u8; 256];
+    let n = conn.read(&mut answer).await.unwrap();
+    let answer = String::from_utf8_lossy(&answer[..n]).to_string();
+    assert!(answer.starts_with("HTTP/1.1 201"), "{answer}");
+    drop(conn);
+    stopping.await.unwrap();
+}
