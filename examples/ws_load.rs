@@ -75,7 +75,10 @@ fn parse_args() -> Args {
         }
     }
     if !a.addr.ip().is_loopback() {
-        eprintln!("ws_load: {} is not a loopback address; this tool only loads a local server", a.addr);
+        eprintln!(
+            "ws_load: {} is not a loopback address; this tool only loads a local server",
+            a.addr
+        );
         std::process::exit(2);
     }
     if a.sessions == 0 || a.sessions > MAX_SESSIONS {
@@ -109,10 +112,15 @@ fn map_body(args: &Args) -> Value {
         eprintln!("ws_load: cannot read the map {path}");
         std::process::exit(2);
     }
-    let circles: Vec<Value> = [(12.0, 30.0, 3.0), (25.0, 20.0, 4.0), (38.0, 35.0, 3.0), (30.0, 8.0, 2.0)]
-        .iter()
-        .map(|&(x, y, r)| json!({"type": "circle", "center": [x, y], "radius": r}))
-        .collect();
+    let circles: Vec<Value> = [
+        (12.0, 30.0, 3.0),
+        (25.0, 20.0, 4.0),
+        (38.0, 35.0, 3.0),
+        (30.0, 8.0, 2.0),
+    ]
+    .iter()
+    .map(|&(x, y, r)| json!({"type": "circle", "center": [x, y], "radius": r}))
+    .collect();
     json!({"name": "ws-load", "bounds": {"min": [0, 0], "max": [50, 50]}, "resolution": 1.0, "obstacles": circles})
 }
 
@@ -150,8 +158,14 @@ fn endpoints(k: usize, bounds: ([f64; 2], [f64; 2])) -> (Pose, [f64; 2]) {
     let f = |t: f64| 0.06 + 0.88 * t;
     let t = (k as f64 * 0.618_033_988_75).fract();
     let corners = [
-        (Pose::new(min[0] + w * f(0.0), min[1] + h * f(t), 0.0), [min[0] + w * f(1.0), min[1] + h * f(1.0 - t)]),
-        (Pose::new(min[0] + w * f(t), min[1] + h * f(0.0), 1.57), [min[0] + w * f(1.0 - t), min[1] + h * f(1.0)]),
+        (
+            Pose::new(min[0] + w * f(0.0), min[1] + h * f(t), 0.0),
+            [min[0] + w * f(1.0), min[1] + h * f(1.0 - t)],
+        ),
+        (
+            Pose::new(min[0] + w * f(t), min[1] + h * f(0.0), 1.57),
+            [min[0] + w * f(1.0 - t), min[1] + h * f(1.0)],
+        ),
     ];
     corners[k % 2]
 }
@@ -165,7 +179,9 @@ async fn session(
     end: Instant,
     stats: Arc<Mutex<Stats>>,
 ) {
-    let mut req = format!("ws://{}/plan/local", args.addr).into_client_request().unwrap();
+    let mut req = format!("ws://{}/plan/local", args.addr)
+        .into_client_request()
+        .unwrap();
     if let Some(key) = &args.key {
         req.headers_mut()
             .insert("authorization", format!("Bearer {key}").parse().unwrap());
@@ -177,7 +193,11 @@ async fn session(
     let (mut pose, goal) = endpoints(k, bounds);
     let start = json!({"type": "start", "map_id": map_id,
         "start": {"x": pose.x, "y": pose.y, "theta": pose.theta}, "goal": goal});
-    if ws.send(Message::Text(start.to_string().into())).await.is_err() {
+    if ws
+        .send(Message::Text(start.to_string().into()))
+        .await
+        .is_err()
+    {
         stats.lock().await.failed_sessions += 1;
         return;
     }
@@ -215,7 +235,11 @@ async fn session(
             "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
             "velocity": {"v": vel.v, "omega": vel.omega}, "detections": []});
         let sent = Instant::now();
-        if ws.send(Message::Text(tick.to_string().into())).await.is_err() {
+        if ws
+            .send(Message::Text(tick.to_string().into()))
+            .await
+            .is_err()
+        {
             errors += 1;
             break;
         }
@@ -239,7 +263,10 @@ async fn session(
         if sent >= measure_from {
             local.push(took.as_micros() as u64);
         }
-        vel = Velocity::new(v["v"].as_f64().unwrap_or(0.0), v["omega"].as_f64().unwrap_or(0.0));
+        vel = Velocity::new(
+            v["v"].as_f64().unwrap_or(0.0),
+            v["omega"].as_f64().unwrap_or(0.0),
+        );
         pose = unicycle(pose, vel, dt);
         if v["status"] == "arrived" {
             // Fly back: a new start from here.
@@ -307,7 +334,10 @@ async fn run(args: Arc<Args>, map_id: &str, bounds: ([f64; 2], [f64; 2]), n: usi
         commands: s.latencies_us.len(),
         p50_ms: quantile(&s.latencies_us, 0.5),
         p99_ms: quantile(&s.latencies_us, 0.99),
-        max_ms: s.latencies_us.last().map_or(f64::NAN, |&m| m as f64 / 1000.0),
+        max_ms: s
+            .latencies_us
+            .last()
+            .map_or(f64::NAN, |&m| m as f64 / 1000.0),
         errors: s.errors,
         failed: s.failed_sessions,
     }
@@ -330,8 +360,14 @@ async fn main() {
     let map = map_body(&args);
     let b = &map["bounds"];
     let bounds = (
-        [b["min"][0].as_f64().unwrap_or(0.0), b["min"][1].as_f64().unwrap_or(0.0)],
-        [b["max"][0].as_f64().unwrap_or(50.0), b["max"][1].as_f64().unwrap_or(50.0)],
+        [
+            b["min"][0].as_f64().unwrap_or(0.0),
+            b["min"][1].as_f64().unwrap_or(0.0),
+        ],
+        [
+            b["max"][0].as_f64().unwrap_or(50.0),
+            b["max"][1].as_f64().unwrap_or(50.0),
+        ],
     );
     let map_id = upload(&args, &map).await;
     println!(
@@ -372,6 +408,10 @@ async fn main() {
         "largest N with p99 < {} ms: {}{}",
         args.p99_ms,
         good,
-        if good == args.sessions { " (the --sessions cap)" } else { "" }
+        if good == args.sessions {
+            " (the --sessions cap)"
+        } else {
+            ""
+        }
     );
 }

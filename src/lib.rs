@@ -3,20 +3,21 @@
 //! The planner itself lives in the pure `skyplan-core` crate; this package is
 //! the CLI and the HTTP service that translate to and from it.
 
-pub mod cli;
-pub mod render;
-pub mod viewer;
 pub mod auth;
 pub mod cache;
+pub mod cli;
 pub mod config;
 pub mod db;
 pub mod error;
 pub mod jobs;
+pub mod local;
 pub mod maps;
 pub mod metrics;
 pub mod openapi;
 pub mod ops;
 pub mod plan;
+pub mod render;
 pub mod server;
+pub mod simulate;
 pub mod state;
-pub mod local;
+pub mod viewer;

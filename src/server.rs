@@ -35,6 +35,7 @@ pub fn protected_routes() -> Router<AppState> {
         .merge(crate::maps::routes())
         .merge(crate::plan::routes())
         .merge(crate::local::routes())
+        .merge(crate::simulate::routes())
 }
 
 /// Routes open to everyone: health, readiness, metrics, the OpenAPI document,

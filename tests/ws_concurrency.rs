@@ -41,8 +41,20 @@ async fn fly_case(server: &Server, case: &Case) -> (String, Flown) {
     assert_eq!(ready["type"], "ready", "{ready}");
     let path = path_of(&ready["global_path"]);
     let [x, y] = along(&path, 0.5);
-    let hidden = Hidden { x, y, r: case.hidden_r };
-    let flown = fly(&mut ws, s, ready["dt"].as_f64().unwrap(), &[hidden], 3.0, 4000).await;
+    let hidden = Hidden {
+        x,
+        y,
+        r: case.hidden_r,
+    };
+    let flown = fly(
+        &mut ws,
+        s,
+        ready["dt"].as_f64().unwrap(),
+        &[hidden],
+        3.0,
+        4000,
+    )
+    .await;
     send(&mut ws, json!({"type": "stop"})).await;
     assert_eq!(recv_close(&mut ws).await.0, 1000);
     (ready["session_id"].as_str().unwrap().to_string(), flown)
@@ -55,7 +67,11 @@ async fn fifty_concurrent_sessions_on_different_maps_do_not_cross_talk() {
     for k in 0..50 {
         let side = 16.0 + (k % 5) as f64 * 2.0;
         let c = 5.0 + (k % 7) as f64;
-        let map = circle_map(&format!("m{k}"), side, &[(c, side - c, 1.5), (side / 2.0 + 2.0, 4.0, 1.0)]);
+        let map = circle_map(
+            &format!("m{k}"),
+            side,
+            &[(c, side - c, 1.5), (side / 2.0 + 2.0, 4.0, 1.0)],
+        );
         let map_id = server.upload(&map, None).await;
         cases.push(Case {
             map_id,
@@ -80,12 +96,19 @@ async fn fifty_concurrent_sessions_on_different_maps_do_not_cross_talk() {
     assert_eq!(ids.len(), 50, "session ids are unique");
     for (k, (_, f)) in together.iter().enumerate() {
         assert!(f.arrived, "case {k} did not arrive");
-        assert!(f.min_hidden_clearance > 0.2, "case {k} touched its obstacle");
+        assert!(
+            f.min_hidden_clearance > 0.2,
+            "case {k} touched its obstacle"
+        );
     }
     // Each session alone gets the very same commands.
     for k in (0..50).step_by(10) {
         let (_, alone) = fly_case(&server, &cases[k]).await;
-        assert_eq!(signature(&alone), signature(&together[k].1), "case {k} differs when flown alone");
+        assert_eq!(
+            signature(&alone),
+            signature(&together[k].1),
+            "case {k} differs when flown alone"
+        );
     }
     Arc::try_unwrap(server).ok().unwrap().stop().await;
 }

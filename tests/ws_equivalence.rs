@@ -35,11 +35,21 @@ async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f6
     let mut req = SimRequest::new(Coord(start), Coord(goal), PlannerKind::Fusion);
     req.unknown_obstacles = unknown
         .iter()
-        .map(|&(x, y, r)| Obstacle::Circle { center: Coord::new(x, y), radius: r })
+        .map(|&(x, y, r)| Obstacle::Circle {
+            center: Coord::new(x, y),
+            radius: r,
+        })
         .collect();
     let sim = simulate(&processed, &req).unwrap();
-    assert_eq!(sim.outcome, Outcome::Arrived, "the simulator itself arrives");
-    let circles: Vec<(Point, f64)> = unknown.iter().map(|&(x, y, r)| (Point::new(x, y), r)).collect();
+    assert_eq!(
+        sim.outcome,
+        Outcome::Arrived,
+        "the simulator itself arrives"
+    );
+    let circles: Vec<(Point, f64)> = unknown
+        .iter()
+        .map(|&(x, y, r)| (Point::new(x, y), r))
+        .collect();
 
     let server = Server::start(|_| {}).await;
     let id = server.upload(&map, None).await;
@@ -78,7 +88,11 @@ async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f6
         vel = Velocity::new(c["v"].as_f64().unwrap(), c["omega"].as_f64().unwrap());
         if k < sim.steps {
             let next = unicycle(pose, vel, dt);
-            assert_eq!(next, sim.trajectory[k + 1], "step {k}: the session's command differs from the simulator's");
+            assert_eq!(
+                next,
+                sim.trajectory[k + 1],
+                "step {k}: the session's command differs from the simulator's"
+            );
         } else {
             assert_eq!(c["status"], "arrived", "the simulator arrived at this step");
         }
@@ -96,7 +110,10 @@ async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f6
             _ => {}
         }
     }
-    assert_eq!(replans, sim.replans, "the session replanned when the simulator did");
+    assert_eq!(
+        replans, sim.replans,
+        "the session replanned when the simulator did"
+    );
     server.stop().await;
     sim.replans
 }
@@ -112,7 +129,9 @@ async fn the_session_replans_when_the_simulator_does() {
     // A wide unknown wall of discs across the straight way: the fused
     // planner is blocked long enough to replan globally.
     let map = circle_map("equiv-replan", 30.0, &[]);
-    let wall: Vec<(f64, f64, f64)> = (0..9).map(|k| (9.0 + k as f64, 21.0 - k as f64, 0.7)).collect();
+    let wall: Vec<(f64, f64, f64)> = (0..9)
+        .map(|k| (9.0 + k as f64, 21.0 - k as f64, 0.7))
+        .collect();
     let replans = replay(map, [3.5, 3.5], [26.5, 26.5], &wall).await;
     assert!(replans >= 1, "the scenario should make the planner replan");
 }

@@ -52,7 +52,9 @@ async fn every_bad_frame_gets_an_error_frame_and_the_session_goes_on() {
     assert_eq!(f["field"], "type");
     send(&mut ws, json!({"type": "land"})).await;
     expect_error(&mut ws, "unknown_type").await;
-    ws.send(Message::Binary(vec![1u8, 2, 3].into())).await.unwrap();
+    ws.send(Message::Binary(vec![1u8, 2, 3].into()))
+        .await
+        .unwrap();
     expect_error(&mut ws, "binary_frame").await;
     // Over the soft size limit: refused, session alive.
     let big = format!(r#"{{"type":"stop","pad":"{}"}}"#, "x".repeat(5000));
@@ -84,7 +86,11 @@ async fn every_bad_frame_gets_an_error_frame_and_the_session_goes_on() {
     bad["global_path"] = json!([[2.5, 2.5]]);
     let f = expect_error_after(&mut ws, bad, "invalid_parameter").await;
     assert_eq!(f["field"], "global_path");
-    send_text(&mut ws, r#"{"type":"start","map_id":"x","start":{"x":1e999,"y":0},"goal":[1,1]}"#).await;
+    send_text(
+        &mut ws,
+        r#"{"type":"start","map_id":"x","start":{"x":1e999,"y":0},"goal":[1,1]}"#,
+    )
+    .await;
     expect_error(&mut ws, "non_finite").await;
 
     // A good start after all that.
@@ -102,7 +108,11 @@ async fn every_bad_frame_gets_an_error_frame_and_the_session_goes_on() {
         assert_eq!(f["field"], "seq");
     }
     // Non-finite and invalid numbers inside a tick.
-    send_text(&mut ws, r#"{"type":"tick","seq":6,"pose":{"x":2.5,"y":2.5},"velocity":{"v":-1e500,"omega":0}}"#).await;
+    send_text(
+        &mut ws,
+        r#"{"type":"tick","seq":6,"pose":{"x":2.5,"y":2.5},"velocity":{"v":-1e500,"omega":0}}"#,
+    )
+    .await;
     expect_error(&mut ws, "non_finite").await;
     let mut t = tick(6);
     t["detections"] = json!([{"kind": "circle", "x": 3, "y": 3}]);
@@ -119,7 +129,10 @@ async fn every_bad_frame_gets_an_error_frame_and_the_session_goes_on() {
     // The refused ticks did not consume seq 6.
     send(&mut ws, tick(6)).await;
     let c = recv(&mut ws).await;
-    assert_eq!((c["type"].as_str(), c["seq"].as_u64()), (Some("command"), Some(6)));
+    assert_eq!(
+        (c["type"].as_str(), c["seq"].as_u64()),
+        (Some("command"), Some(6))
+    );
 
     // Over the hard limit (16× the soft one): unrecoverable, closed with 1009.
     let huge = "x".repeat(16 * 4096 + 10);
@@ -204,7 +217,9 @@ async fn keepalive_pings_keep_an_answering_client_and_drop_a_silent_one() {
     assert_eq!(recv(&mut ws).await["type"], "ready");
     let mut pings = 0;
     let until = tokio::time::Instant::now() + std::time::Duration::from_millis(400);
-    while let Ok(Some(Ok(m))) = tokio::time::timeout_at(until, futures::StreamExt::next(&mut ws)).await {
+    while let Ok(Some(Ok(m))) =
+        tokio::time::timeout_at(until, futures::StreamExt::next(&mut ws)).await
+    {
         if matches!(m, Message::Ping(_)) {
             pings += 1;
         }
@@ -252,7 +267,10 @@ async fn sessions_past_the_limit_get_503_before_the_upgrade() {
 async fn access_control_applies_and_other_keys_maps_are_not_found() {
     let server = Server::start(|c| c.api_keys = Some("key-a,key-b".into())).await;
     let id = server
-        .upload(&circle_map("mine", 20.0, &[(10.0, 10.0, 2.0)]), Some("key-a"))
+        .upload(
+            &circle_map("mine", 20.0, &[(10.0, 10.0, 2.0)]),
+            Some("key-a"),
+        )
         .await;
     match server.connect(None).await {
         Err(tokio_tungstenite::tungstenite::Error::Http(res)) => assert_eq!(res.status(), 401),

@@ -55,7 +55,12 @@ async fn a_client_flies_around_an_unknown_obstacle_on_the_global_path_and_arrive
     let goal = [27.5, 27.5];
     let (flown, ready, hidden) = fly_around_hidden_obstacle(&server, &id, s, goal, 0.6).await;
     assert!(ready["key_nodes"].as_array().unwrap().len() >= 2);
-    assert!(flown.arrived, "did not arrive in {} ticks; last pose {:?}", flown.ticks, flown.poses.last());
+    assert!(
+        flown.arrived,
+        "did not arrive in {} ticks; last pose {:?}",
+        flown.ticks,
+        flown.poses.last()
+    );
     let last = flown.poses.last().unwrap();
     assert!(((last.x - goal[0]).powi(2) + (last.y - goal[1]).powi(2)).sqrt() <= 0.3 + 1e-9);
     // Vehicle radius 0.2 (default): the envelope never touched the obstacle.
@@ -68,7 +73,10 @@ async fn a_client_flies_around_an_unknown_obstacle_on_the_global_path_and_arrive
     for p in &flown.poses {
         for (cx, cy, r) in [(10.0, 18.0, 2.0), (20.0, 9.0, 2.5)] {
             let d = ((p.x - cx).powi(2) + (p.y - cy).powi(2)).sqrt() - r;
-            assert!(d > 0.2, "pose {p:?} within {d} of the known obstacle at ({cx}, {cy})");
+            assert!(
+                d > 0.2,
+                "pose {p:?} within {d} of the known obstacle at ({cx}, {cy})"
+            );
         }
     }
     // Every command respects the default limits.

@@ -87,7 +87,10 @@ pub async fn upgrade(
 }
 
 async fn send(socket: &mut WebSocket, frame: &ServerFrame) -> bool {
-    socket.send(Message::Text(frame.to_text().into())).await.is_ok()
+    socket
+        .send(Message::Text(frame.to_text().into()))
+        .await
+        .is_ok()
 }
 
 async fn close(socket: &mut WebSocket, code: u16, reason: &str) {
@@ -133,10 +136,16 @@ async fn run(mut socket: WebSocket, state: AppState, owner: Owner, slot: Session
             Some(Err(e)) => {
                 let text = e.to_string();
                 tracing::debug!(session = %id, error = %text, "websocket read failed");
-                if text.contains("too long") || text.contains("too big") || text.contains("Space limit") {
+                if text.contains("too long")
+                    || text.contains("too big")
+                    || text.contains("Space limit")
+                {
                     break (
                         CLOSE_TOO_BIG,
-                        format!("frame over the hard limit of {} bytes", cfg.hard_frame_bytes()),
+                        format!(
+                            "frame over the hard limit of {} bytes",
+                            cfg.hard_frame_bytes()
+                        ),
                     );
                 }
                 break (0, String::new());

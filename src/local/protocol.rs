@@ -159,7 +159,11 @@ pub enum ServerFrame {
 }
 
 impl ServerFrame {
-    pub fn error(code: impl Into<String>, message: impl Into<String>, field: Option<String>) -> Self {
+    pub fn error(
+        code: impl Into<String>,
+        message: impl Into<String>,
+        field: Option<String>,
+    ) -> Self {
         ServerFrame::Error(ErrorFrame {
             code: code.into(),
             message: message.into(),
@@ -267,11 +271,16 @@ pub fn parse_client_frame(text: &str) -> Result<ClientFrame, FrameError> {
     let t = obj["type"].as_str().unwrap_or_default().to_string();
     let mut obj = obj.clone();
     obj.remove("type");
-    let bytes = serde_json::to_vec(&obj).map_err(|e| FrameError::new("internal", e.to_string(), None))?;
+    let bytes =
+        serde_json::to_vec(&obj).map_err(|e| FrameError::new("internal", e.to_string(), None))?;
     let named = |e: ApiError| FrameError::from(e);
     match t.as_str() {
-        "start" => parse_json::<StartFrame>(&bytes).map(|s| ClientFrame::Start(Box::new(s))).map_err(named),
-        "tick" => parse_json::<TickFrame>(&bytes).map(ClientFrame::Tick).map_err(named),
+        "start" => parse_json::<StartFrame>(&bytes)
+            .map(|s| ClientFrame::Start(Box::new(s)))
+            .map_err(named),
+        "tick" => parse_json::<TickFrame>(&bytes)
+            .map(ClientFrame::Tick)
+            .map_err(named),
         _ => match obj.keys().next() {
             // replan and stop carry nothing else
             Some(extra) => Err(FrameError::new(
@@ -295,7 +304,9 @@ mod tests {
             r#"{"type":"start","map_id":"m","start":{"x":1,"y":2},"goal":[3,4]}"#,
         )
         .unwrap();
-        let ClientFrame::Start(s) = f else { panic!("{f:?}") };
+        let ClientFrame::Start(s) = f else {
+            panic!("{f:?}")
+        };
         assert_eq!(s.start, Pose::new(1.0, 2.0, 0.0));
         assert_eq!(s.goal, Coord::new(3.0, 4.0));
         assert_eq!(s.params, DwaParams::default());
@@ -309,25 +320,37 @@ mod tests {
                "detections":[{"kind":"point","x":1,"y":1},{"kind":"circle","x":0,"y":2,"radius":0.5,"frame":"body"}]}"#,
         )
         .unwrap();
-        let ClientFrame::Tick(t) = f else { panic!("{f:?}") };
+        let ClientFrame::Tick(t) = f else {
+            panic!("{f:?}")
+        };
         assert_eq!(t.seq, 3);
         assert_eq!(t.detections.len(), 2);
-        assert_eq!(parse_client_frame(r#"{"type":"replan"}"#).unwrap(), ClientFrame::Replan);
-        assert_eq!(parse_client_frame(r#"{"type":"stop"}"#).unwrap(), ClientFrame::Stop);
+        assert_eq!(
+            parse_client_frame(r#"{"type":"replan"}"#).unwrap(),
+            ClientFrame::Replan
+        );
+        assert_eq!(
+            parse_client_frame(r#"{"type":"stop"}"#).unwrap(),
+            ClientFrame::Stop
+        );
     }
 
     #[test]
     fn malformed_json_is_its_own_code() {
-        assert_eq!(parse_client_frame(r#"{"type":"tick","#).unwrap_err().code, "malformed_json");
-        assert_eq!(parse_client_frame("[1, 2]").unwrap_err().code, "invalid_frame");
+        assert_eq!(
+            parse_client_frame(r#"{"type":"tick","#).unwrap_err().code,
+            "malformed_json"
+        );
+        assert_eq!(
+            parse_client_frame("[1, 2]").unwrap_err().code,
+            "invalid_frame"
+        );
     }
 
     #[test]
     fn number_out_of_range_is_non_finite() {
-        let e = parse_client_frame(
-            r#"{"type":"tick","seq":1,"pose":{"x":1e400,"y":0}}"#,
-        )
-        .unwrap_err();
+        let e =
+            parse_client_frame(r#"{"type":"tick","seq":1,"pose":{"x":1e400,"y":0}}"#).unwrap_err();
         assert_eq!(e.code, "non_finite");
     }
 
@@ -338,14 +361,20 @@ mod tests {
         let e = parse_client_frame(r#"{"type":7}"#).unwrap_err();
         assert_eq!(e.code, "unknown_type");
         let e = parse_client_frame(r#"{"seq":1}"#).unwrap_err();
-        assert_eq!((e.code, e.field.as_deref()), ("invalid_frame", Some("type")));
+        assert_eq!(
+            (e.code, e.field.as_deref()),
+            ("invalid_frame", Some("type"))
+        );
     }
 
     #[test]
     fn bad_fields_are_named_with_their_path() {
         let e = parse_client_frame(r#"{"type":"tick","seq":1,"pose":{"x":1,"y":0},"speed":2}"#)
             .unwrap_err();
-        assert_eq!((e.code, e.field.as_deref()), ("invalid_frame", Some("speed")));
+        assert_eq!(
+            (e.code, e.field.as_deref()),
+            ("invalid_frame", Some("speed"))
+        );
         let e = parse_client_frame(r#"{"type":"tick","seq":-1,"pose":{"x":1,"y":0}}"#).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("seq"));
         let e = parse_client_frame(

@@ -50,7 +50,8 @@ pub struct LocalConfig {
     pub simulate_budget_ms: u64,
 
     /// Step budget of one simulation: a request whose `max_steps` is above it
-    /// is refused (503), and the default `max_steps` is this budget.
+    /// is refused (422, like the planner's node-expansion budget), and the
+    /// default `max_steps` is this budget.
     #[arg(long, env = "SKYPLAN_SIMULATE_MAX_STEPS", default_value_t = 20_000, value_parser = clap::value_parser!(u64).range(1..))]
     pub simulate_max_steps: u64,
 }
@@ -83,7 +84,9 @@ impl Default for LocalConfig {
             local: LocalConfig,
         }
         let cmd = <Wrapper as clap::CommandFactory>::command().mut_args(|a| a.env(None::<&str>));
-        let matches = cmd.try_get_matches_from(["skyplan"]).expect("defaults parse");
+        let matches = cmd
+            .try_get_matches_from(["skyplan"])
+            .expect("defaults parse");
         <LocalConfig as clap::FromArgMatches>::from_arg_matches(&matches).expect("defaults build")
     }
 }

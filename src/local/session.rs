@@ -64,7 +64,11 @@ fn invalid(field: impl Into<String>, message: impl Into<String>) -> FrameError {
 }
 
 fn param_error(e: skyplan_core::params::ParamError) -> FrameError {
-    let code = if e.code() == "non_finite" { "non_finite" } else { "invalid_parameter" };
+    let code = if e.code() == "non_finite" {
+        "non_finite"
+    } else {
+        "invalid_parameter"
+    };
     FrameError::new(code, e.to_string(), Some(e.field().to_string()))
 }
 
@@ -196,9 +200,7 @@ impl Session {
                 (path, keys)
             }
             None => {
-                let p = self
-                    .plan_global(map.clone(), start_xy, s.goal)
-                    .await?;
+                let p = self.plan_global(map.clone(), start_xy, s.goal).await?;
                 (p.path, p.key_nodes)
             }
         };
@@ -236,7 +238,10 @@ impl Session {
             }
         }
         check_pose(&t.pose, "pose")?;
-        for (name, v) in [("velocity.v", t.velocity.v), ("velocity.omega", t.velocity.omega)] {
+        for (name, v) in [
+            ("velocity.v", t.velocity.v),
+            ("velocity.omega", t.velocity.omega),
+        ] {
             if !v.is_finite() {
                 return Err(non_finite(name));
             }
@@ -245,7 +250,11 @@ impl Session {
         // a refused tick changes nothing.
         for (k, d) in t.detections.iter().enumerate() {
             d.to_world(&t.pose, k).map_err(|e| {
-                let code = if e.reason == "must be a finite number" { "non_finite" } else { "invalid_parameter" };
+                let code = if e.reason == "must be a finite number" {
+                    "non_finite"
+                } else {
+                    "invalid_parameter"
+                };
                 FrameError::new(code, e.to_string(), Some(e.field.clone()))
             })?;
         }
@@ -267,10 +276,14 @@ impl Session {
             // As the simulator does: the way has been blocked for
             // `replan_after`, so replan now (the command above was computed
             // on the old path) and tell the client with a new `ready`.
-            let replanned = self.blocking(move |f| f.planner.replan(&f.map.map, pose)).await?;
+            let replanned = self
+                .blocking(move |f| f.planner.replan(&f.map.map, pose))
+                .await?;
             match replanned {
                 Ok(p) => frames.push(self.ready_for(p)),
-                Err(e) => tracing::debug!(session = %self.id, error = %e, "automatic replan failed; keeping the path"),
+                Err(e) => {
+                    tracing::debug!(session = %self.id, error = %e, "automatic replan failed; keeping the path")
+                }
             }
         }
         Ok(Answer::Frames(frames))
@@ -282,7 +295,10 @@ impl Session {
         &mut self,
         f: impl FnOnce(&mut Flight) -> R + Send + 'static,
     ) -> Result<R, FrameError> {
-        let mut flight = self.flight.take().ok_or_else(|| Self::not_started("tick"))?;
+        let mut flight = self
+            .flight
+            .take()
+            .ok_or_else(|| Self::not_started("tick"))?;
         match tokio::task::spawn_blocking(move || {
             let r = f(&mut flight);
             (flight, r)
@@ -294,7 +310,11 @@ impl Session {
                 Ok(r)
             }
             // The planner state is gone with the panicked task.
-            Err(_) => Err(FrameError::new("fatal", "the planner failed; start a new session", None)),
+            Err(_) => Err(FrameError::new(
+                "fatal",
+                "the planner failed; start a new session",
+                None,
+            )),
         }
     }
 
@@ -387,7 +407,9 @@ mod tests {
         let k = key_nodes_of(&path);
         assert_eq!(
             k,
-            [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 2.0]].map(Coord).to_vec()
+            [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [3.0, 2.0]]
+                .map(Coord)
+                .to_vec()
         );
         assert_eq!(key_nodes_of(&path[..2]).len(), 2);
     }

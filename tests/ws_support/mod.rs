@@ -59,7 +59,10 @@ impl Server {
     }
 
     /// Opens `/plan/local` (with the optional Bearer `key`).
-    pub async fn connect(&self, key: Option<&str>) -> Result<Ws, tokio_tungstenite::tungstenite::Error> {
+    pub async fn connect(
+        &self,
+        key: Option<&str>,
+    ) -> Result<Ws, tokio_tungstenite::tungstenite::Error> {
         let mut req = format!("ws://{}/plan/local", self.addr)
             .into_client_request()
             .unwrap();
@@ -67,7 +70,9 @@ impl Server {
             req.headers_mut()
                 .insert("authorization", format!("Bearer {k}").parse().unwrap());
         }
-        tokio_tungstenite::connect_async(req).await.map(|(ws, _)| ws)
+        tokio_tungstenite::connect_async(req)
+            .await
+            .map(|(ws, _)| ws)
     }
 
     pub async fn stop(mut self) {
@@ -245,7 +250,10 @@ pub fn along(path: &[[f64; 2]], fraction: f64) -> [f64; 2] {
         let l = seg(w[0], w[1]);
         if left <= l && l > 0.0 {
             let t = left / l;
-            return [w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])];
+            return [
+                w[0][0] + t * (w[1][0] - w[0][0]),
+                w[0][1] + t * (w[1][1] - w[0][1]),
+            ];
         }
         left -= l;
     }
