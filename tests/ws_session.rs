@@ -89,3 +89,97 @@ async fn a_client_flies_around_an_unknown_obstacle_on_the_global_path_and_arrive
     }
     server.stop().await;
 }
+
+fn paper_map() -> Value {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper/map.json");
+    serde_json::from_str(&std::fs::read_to_string(path).expect("examples/paper/map.json")).unwrap()
+}
+
+#[tokio::test]
+async fn on_the_paper_map_a_client_avoids_an_unknown_obstacle_and_arrives() {
+    let server = Server::start(|_| {}).await;
+    let id = server.upload(&paper_map(), None).await;
+    // The paper's scenario (section 6.1): (0.5, 0.5) → (49.5, 49.5).
+    let s = Pose::new(0.5, 0.5, std::f64::consts::FRAC_PI_4);
+    let goal = [49.5, 49.5];
+    let (flown, ready, hidden) = fly_around_hidden_obstacle(&server, &id, s, goal, 0.6).await;
+    assert!(
+        ready["key_nodes"].as_array().unwrap().len() >= 3,
+        "the paper path turns: {ready}"
+    );
+    assert!(
+        flown.arrived,
+        "did not arrive in {} ticks; last pose {:?}",
+        flown.ticks,
+        flown.poses.last()
+    );
+    assert!(
+        flown.min_hidden_clearance > 0.2,
+        "came within {} of the unknown obstacle at {hidden:?}",
+        flown.min_hidden_clearance
+    );
+    // The subgoal index only moves forward, through every key node.
+    let subgoals: Vec<u64> = flown
+        .commands
+        .iter()
+        .map(|c| c["subgoal_index"].as_u64().unwrap())
+        .collect();
+    assert!(subgoals.windows(2).all(|w| w[0] <= w[1]) || !flown.replans.is_empty());
+    assert_eq!(
+        *subgoals.last().unwrap() as usize + 1,
+        flown.replans.last().unwrap_or(&ready)["key_nodes"]
+            .as_array()
+            .unwrap()
+            .len()
+    );
+    server.stop().await;
+}
+
+#[tokio::test]
+async fn a_given_global_path_is_followed_and_replan_goes_around_what_was_seen() {
+    let server = Server::start(|_| {}).await;
+    let id = server.upload(&circle_map("open", 30.0, &[]), None).await;
+    let mut ws = server.connect(None).await.unwrap();
+    let s = Pose::new(3.0, 15.0, 0.0);
+    let ready = start(
+        &mut ws,
+        &id,
+        s,
+        [27.0, 15.0],
+        json!({"global_path": [[3.0, 15.0], [15.0, 15.0], [27.0, 15.0]]}),
+    )
+    .await;
+    assert_eq!(ready["type"], "ready", "{ready}");
+    // Collinear points are not key nodes.
+    assert_eq!(ready["key_nodes"], json!([[3.0, 15.0], [27.0, 15.0]]));
+    let hidden = Hidden {
+        x: 10.0,
+        y: 15.0,
+        r: 1.0,
+    };
+    // Fly until the obstacle has been seen (within the sensor range of 3).
+    let part = fly(&mut ws, s, 1.0, &[hidden], 3.0, 150).await;
+    assert!(!part.arrived);
+    send(&mut ws, json!({"type": "replan"})).await;
+    let again = recv(&mut ws).await;
+    assert_eq!(again["type"], "ready", "{again}");
+    assert_eq!(again["session_id"], ready["session_id"]);
+    let path = path_of(&again["global_path"]);
+    // The new path starts at the last pose and keeps clear of the seen obstacle.
+    let last = part.poses[part.poses.len() - 2]; // the pose of the last tick sent
+    assert!(
+        (path[0][0] - last.x).abs() < 1.0 && (path[0][1] - last.y).abs() < 1.0,
+        "{path:?} from {last:?}"
+    );
+    for k in 0..=200 {
+        let [x, y] = along(&path, k as f64 / 200.0);
+        let d = ((x - hidden.x).powi(2) + (y - hidden.y).powi(2)).sqrt() - hidden.r;
+        assert!(
+            d > 0.0,
+            "the replanned path crosses the obstacle at ({x}, {y})"
+        );
+    }
+    send(&mut ws, json!({"type": "stop"})).await;
+    assert_eq!(recv_close(&mut ws).await.0, 1000);
+    server.stop().await;
+}
