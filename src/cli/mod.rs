@@ -111,7 +111,10 @@ pub fn main() -> ExitCode {
 
 /// `skyplan serve`: runs the service on a multi-threaded runtime until SIGTERM / Ctrl-C.
 fn serve(config: crate::config::Config) -> ExitCode {
-    let runtime = match tokio::runtime::Builder::new_multi_thread().enable_all().build() {
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+    {
         Ok(r) => r,
         Err(e) => return fail(1, format!("cannot start the async runtime: {e}")),
     };
