@@ -183,7 +183,7 @@ pub fn walled_goal_map(side: f64) -> Value {
     })
 }
 
-/// The paper scenario map, if the examples are present.
+/// The paper scenario map (`examples/paper/map.json`); `None` if missing.
 pub fn paper_map() -> Option<Value> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper/map.json");
     let text = std::fs::read_to_string(path).ok()?;
