@@ -231,3 +231,30 @@ async fn run(mut socket: WebSocket, state: AppState, owner: Owner, slot: Session
     tracing::info!(session = %id, code, reason = %reason, ticks = session.ticks(), "local-planning session closed");
     drop(slot);
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_openapi_document_has_the_upgrade_and_the_frame_schemas() {
+        let doc = crate::openapi::spec();
+        let get = &doc["paths"]["/plan/local"]["get"];
+        assert!(get["responses"]["101"].is_object(), "{get}");
+        assert!(get["responses"]["503"]["content"]["application/problem+json"].is_object());
+        for name in [
+            "ClientFrame",
+            "StartFrame",
+            "TickFrame",
+            "ServerFrame",
+            "ReadyFrame",
+            "CommandFrame",
+            "ErrorFrame",
+            "Detection",
+            "SimulateBody",
+            "SimResult",
+        ] {
+            assert!(doc["components"]["schemas"][name].is_object(), "no schema {name}");
+        }
+        let sim = &doc["paths"]["/plan/simulate"]["post"];
+        assert!(sim["responses"]["200"].is_object() && sim["responses"]["503"].is_object());
+    }
+}
