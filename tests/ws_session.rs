@@ -183,3 +183,61 @@ async fn a_given_global_path_is_followed_and_replan_goes_around_what_was_seen() 
     assert_eq!(recv_close(&mut ws).await.0, 1000);
     server.stop().await;
 }
+
+/// Reports one obstacle at tick 1, then hovers unseeing for `quiet` ticks,
+/// then asks for a replan; returns the replanned path.
+async fn replan_after_losing_sight(
+    server: &Server,
+    id: &str,
+    memory_decay: Option<f64>,
+    quiet: u64,
+) -> Vec<[f64; 2]> {
+    let mut ws = server.connect(None).await.unwrap();
+    let s = Pose::new(3.0, 15.0, 0.0);
+    let ready = start(
+        &mut ws,
+        id,
+        s,
+        [27.0, 15.0],
+        json!({"global_path": [[3.0, 15.0], [27.0, 15.0]], "params": {"memory_decay": memory_decay}}),
+    )
+    .await;
+    assert_eq!(ready["type"], "ready", "{ready}");
+    for seq in 1..=1 + quiet {
+        let detections = if seq == 1 {
+            json!([{"kind": "circle", "x": 10.0, "y": 15.0, "radius": 1.0}])
+        } else {
+            json!([])
+        };
+        send(&mut ws, json!({"type": "tick", "seq": seq, "pose": {"x": 3.0, "y": 15.0, "theta": 0.0}, "detections": detections})).await;
+        assert_eq!(recv(&mut ws).await["type"], "command");
+    }
+    send(&mut ws, json!({"type": "replan"})).await;
+    let again = recv(&mut ws).await;
+    assert_eq!(again["type"], "ready", "{again}");
+    send(&mut ws, json!({"type": "stop"})).await;
+    path_of(&again["global_path"])
+}
+
+#[tokio::test]
+async fn an_obstacle_out_of_sight_is_remembered_until_the_configured_decay() {
+    let server = Server::start(|_| {}).await;
+    let id = server.upload(&circle_map("open", 30.0, &[]), None).await;
+    let crosses = |path: &[[f64; 2]]| {
+        (0..=400).any(|k| {
+            let [x, y] = along(path, k as f64 / 400.0);
+            ((x - 10.0).powi(2) + (y - 15.0).powi(2)).sqrt() < 1.0
+        })
+    };
+    // Remembered forever (default) and within the decay: avoided.
+    assert!(!crosses(
+        &replan_after_losing_sight(&server, &id, None, 10).await
+    ));
+    assert!(!crosses(
+        &replan_after_losing_sight(&server, &id, Some(20.0), 10).await
+    ));
+    // Unseen for longer than the decay: forgotten, the straight way is back.
+    let forgot = replan_after_losing_sight(&server, &id, Some(3.0), 10).await;
+    assert!(crosses(&forgot), "{forgot:?}");
+    server.stop().await;
+}

@@ -86,20 +86,21 @@ pub async fn upgrade(
         .on_upgrade(move |socket| run(socket, state, owner, slot)))
 }
 
-async fn send(socket: &mut WebSocket, frame: &ServerFrame) -> bool {
-    socket
-        .send(Message::Text(frame.to_text().into()))
-        .await
-        .is_ok()
+/// Sends one frame; a peer that stops reading (full socket buffers) for the
+/// idle timeout counts as gone, so a stuck session never holds its slot.
+async fn send(socket: &mut WebSocket, frame: &ServerFrame, within: std::time::Duration) -> bool {
+    matches!(
+        tokio::time::timeout(within, socket.send(Message::Text(frame.to_text().into()))).await,
+        Ok(Ok(()))
+    )
 }
 
 async fn close(socket: &mut WebSocket, code: u16, reason: &str) {
-    let _ = socket
-        .send(Message::Close(Some(CloseFrame {
-            code,
-            reason: reason.into(),
-        })))
-        .await;
+    let frame = Message::Close(Some(CloseFrame {
+        code,
+        reason: reason.into(),
+    }));
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(2), socket.send(frame)).await;
 }
 
 /// Drives one session until it ends.
@@ -124,7 +125,8 @@ async fn run(mut socket: WebSocket, state: AppState, owner: Owner, slot: Session
                     break (CLOSE_GOING_AWAY, "no pong to the last ping".to_string());
                 }
                 awaiting_pong = true;
-                if socket.send(Message::Ping(Default::default())).await.is_err() {
+                let ping = socket.send(Message::Ping(Default::default()));
+                if !matches!(tokio::time::timeout(period, ping).await, Ok(Ok(()))) {
                     break (0, String::new());
                 }
                 continue;
@@ -191,7 +193,7 @@ async fn run(mut socket: WebSocket, state: AppState, owner: Owner, slot: Session
                 refused_in_a_row = 0;
                 let mut sent = true;
                 for f in &frames {
-                    sent = sent && send(&mut socket, f).await;
+                    sent = sent && send(&mut socket, f, cfg.idle_timeout()).await;
                 }
                 if !sent {
                     break (0, String::new());
@@ -199,12 +201,12 @@ async fn run(mut socket: WebSocket, state: AppState, owner: Owner, slot: Session
             }
             Ok(Answer::Stop) => break (CLOSE_NORMAL, "stopped".to_string()),
             Err(e) if e.code == "fatal" => {
-                let _ = send(&mut socket, &e.to_frame()).await;
+                let _ = send(&mut socket, &e.to_frame(), cfg.idle_timeout()).await;
                 break (CLOSE_INTERNAL, e.message.clone());
             }
             Err(e) => {
                 refused_in_a_row += 1;
-                if !send(&mut socket, &e.to_frame()).await {
+                if !send(&mut socket, &e.to_frame(), cfg.idle_timeout()).await {
                     break (0, String::new());
                 }
                 if refused_in_a_row >= cfg.ws_max_consecutive_errors {
@@ -252,7 +254,10 @@ mod tests {
             "SimulateBody",
             "SimResult",
         ] {
-            assert!(doc["components"]["schemas"][name].is_object(), "no schema {name}");
+            assert!(
+                doc["components"]["schemas"][name].is_object(),
+                "no schema {name}"
+            );
         }
         let sim = &doc["paths"]["/plan/simulate"]["post"];
         assert!(sim["responses"]["200"].is_object() && sim["responses"]["503"].is_object());
