@@ -183,6 +183,68 @@ pub struct RleGrid {
     pub runs: Vec<u64>,
 }
 
+/// The only [`RleGrid::encoding`] understood.
+pub const RLE_ENCODING: &str = "rle-free-first";
+
+/// Why a run-length grid could not be decoded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RleError {
+    #[error("encoding: expected \"{RLE_ENCODING}\", got \"{0}\"")]
+    UnknownEncoding(String),
+    #[error("runs: the runs sum to {sum} cells, but width × height is {cells}")]
+    LengthMismatch { sum: u128, cells: u128 },
+}
+
+impl OccupancyGrid {
+    /// Run-length encodes the grid (see [`RleGrid`]).
+    pub fn to_rle(&self) -> RleGrid {
+        let mut runs = Vec::new();
+        let mut current = false;
+        let mut len = 0u64;
+        for &o in &self.occupied {
+            if o != current {
+                runs.push(len);
+                current = o;
+                len = 0;
+            }
+            len += 1;
+        }
+        if len > 0 || runs.is_empty() {
+            runs.push(len);
+        }
+        RleGrid {
+            width: self.width,
+            height: self.height,
+            encoding: RLE_ENCODING.to_string(),
+            runs,
+        }
+    }
+
+    /// Decodes a run-length grid into a grid at resolution 1 with origin
+    /// (0, 0) (the encoding carries no frame). Zero-length runs are accepted.
+    pub fn from_rle(rle: &RleGrid) -> Result<OccupancyGrid, RleError> {
+        if rle.encoding != RLE_ENCODING {
+            return Err(RleError::UnknownEncoding(rle.encoding.clone()));
+        }
+        let cells = rle.width as u128 * rle.height as u128;
+        let sum: u128 = rle.runs.iter().map(|&r| r as u128).sum();
+        if sum != cells {
+            return Err(RleError::LengthMismatch { sum, cells });
+        }
+        let mut g = OccupancyGrid::new(rle.width, rle.height, Point::new(0.0, 0.0), 1.0);
+        let mut k = 0usize;
+        for (n, &run) in rle.runs.iter().enumerate() {
+            let run = run as usize;
+            if n % 2 == 1 {
+                g.occupied[k..k + run].fill(true);
+                g.count += run;
+            }
+            k += run;
+        }
+        Ok(g)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

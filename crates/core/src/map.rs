@@ -5,6 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
+mod validate;
+pub use validate::{MAX_COORDINATE, MAX_NAME_CHARS};
+
 /// An `[x, y]` coordinate pair; on the wire a JSON array of two numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(transparent)]
@@ -169,6 +172,37 @@ pub enum MapError {
     EmptyCurve { index: usize },
     #[error("name: {0}")]
     InvalidName(String),
+    #[error("obstacles[{index}].vertices[{second}]: repeats vertices[{first}] (a polygon closes implicitly; list each vertex once)")]
+    RepeatedVertex {
+        index: usize,
+        first: usize,
+        second: usize,
+    },
+    #[error("obstacles[{index}].segments[{segment}].arc.sweep: must be non-zero with |sweep| <= 2*pi, got {sweep}")]
+    InvalidSweep {
+        index: usize,
+        segment: usize,
+        sweep: f64,
+    },
+    #[error("obstacles[{index}].segments[{segment}]: {reason}")]
+    DegenerateSegment {
+        index: usize,
+        segment: usize,
+        reason: String,
+    },
+    #[error("obstacles[{index}].segments: the boundary intersects itself (segments {segment_a} and {segment_b}; segment {closing} is the closing line)")]
+    CurveSelfIntersecting {
+        index: usize,
+        segment_a: usize,
+        segment_b: usize,
+        closing: usize,
+    },
+    #[error("{field}: magnitude must be at most {limit:e}, got {value:e}")]
+    OutOfRange {
+        field: String,
+        value: f64,
+        limit: f64,
+    },
 }
 
 impl MapError {
@@ -185,6 +219,17 @@ impl MapError {
             MapError::NonPositiveRadius { index, .. } => format!("obstacles[{index}].radius"),
             MapError::EmptyCurve { index } => format!("obstacles[{index}].segments"),
             MapError::InvalidName(_) => "name".into(),
+            MapError::RepeatedVertex { index, second, .. } => {
+                format!("obstacles[{index}].vertices[{second}]")
+            }
+            MapError::InvalidSweep { index, segment, .. } => {
+                format!("obstacles[{index}].segments[{segment}].arc.sweep")
+            }
+            MapError::DegenerateSegment { index, segment, .. } => {
+                format!("obstacles[{index}].segments[{segment}]")
+            }
+            MapError::CurveSelfIntersecting { index, .. } => format!("obstacles[{index}].segments"),
+            MapError::OutOfRange { field, .. } => field.clone(),
         }
     }
 
@@ -201,6 +246,11 @@ impl MapError {
             MapError::NonPositiveRadius { .. } => "non_positive_radius",
             MapError::EmptyCurve { .. } => "empty_curve",
             MapError::InvalidName(_) => "invalid_name",
+            MapError::RepeatedVertex { .. } => "repeated_vertex",
+            MapError::InvalidSweep { .. } => "invalid_sweep",
+            MapError::DegenerateSegment { .. } => "degenerate_segment",
+            MapError::CurveSelfIntersecting { .. } => "self_intersecting",
+            MapError::OutOfRange { .. } => "out_of_range",
         }
     }
 }
