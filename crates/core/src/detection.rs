@@ -300,17 +300,18 @@ impl ObstacleMemory {
             disc: d,
             last_seen: time,
         });
-        self.capsules.push(Capsule::disc(d));
         let limit = 2.0 * self.expansion;
         for e in &self.entries[..self.entries.len() - 1] {
             if gap(&e.disc, &d) <= limit {
-                self.capsules.push(Capsule::new(
+                add_capsule(
+                    &mut self.capsules,
                     e.disc.center,
                     d.center,
                     e.disc.radius.min(d.radius),
-                ));
+                );
             }
         }
+        add_capsule(&mut self.capsules, d.center, d.center, d.radius);
         self.version += 1;
         true
     }
@@ -337,16 +338,22 @@ impl ObstacleMemory {
         self.capsules.clear();
         let limit = 2.0 * self.expansion;
         for (k, e) in self.entries.iter().enumerate() {
-            self.capsules.push(Capsule::disc(e.disc));
             for o in &self.entries[..k] {
                 if gap(&o.disc, &e.disc) <= limit {
-                    self.capsules.push(Capsule::new(
+                    add_capsule(
+                        &mut self.capsules,
                         o.disc.center,
                         e.disc.center,
                         o.disc.radius.min(e.disc.radius),
-                    ));
+                    );
                 }
             }
+            add_capsule(
+                &mut self.capsules,
+                e.disc.center,
+                e.disc.center,
+                e.disc.radius,
+            );
         }
         self.version += 1;
     }
@@ -376,6 +383,73 @@ impl ObstacleMemory {
             .map(|c| c.distance(p.x, p.y))
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// Tolerance (map units) under which shapes count as covering each other.
+const COVER_EPS: f64 = 1e-6;
+
+/// Adds capsule `a`–`b` of radius `r` to `caps`, keeping the set small
+/// without changing the union it covers (up to [`COVER_EPS`]): nothing is
+/// added when an existing capsule already contains it, and a capsule of the
+/// same radius ending where this one starts and collinear with it is
+/// extended instead. Point samples along a straight wall thus become one
+/// long capsule rather than one per pair of samples.
+fn add_capsule(caps: &mut Vec<Capsule>, a: Point, b: Point, r: f64) {
+    let covers = |c: &Capsule, a: Point, b: Point, r: f64| {
+        c.radius >= r
+            && c.distance(a.x, a.y) + r <= COVER_EPS
+            && c.distance(b.x, b.y) + r <= COVER_EPS
+    };
+    if caps.iter().any(|c| covers(c, a, b, r)) {
+        return;
+    }
+    let mut added = Capsule::new(a, b, r);
+    // merge with collinear, overlapping capsules of the same radius, repeatedly
+    loop {
+        let mut merged_with = None;
+        for (k, c) in caps.iter().enumerate() {
+            if let Some(m) = collinear_union(c, &added) {
+                merged_with = Some((k, m));
+                break;
+            }
+        }
+        match merged_with {
+            Some((k, m)) => {
+                caps.swap_remove(k);
+                added = m;
+            }
+            None => break,
+        }
+    }
+    caps.retain(|c| !covers(&added, c.a, c.b, c.radius));
+    caps.push(added);
+}
+
+/// The union of two capsules of equal radius whose axes lie on one line and
+/// overlap or touch, as one capsule; `None` otherwise.
+fn collinear_union(c: &Capsule, d: &Capsule) -> Option<Capsule> {
+    if (c.radius - d.radius).abs() > COVER_EPS {
+        return None;
+    }
+    let (base, dir) = if c.a != c.b {
+        (c.a, (c.b - c.a).normalize())
+    } else if d.a != d.b {
+        (d.a, (d.b - d.a).normalize())
+    } else {
+        return None;
+    };
+    let off_line = |p: Point| (p - base).perp(&dir).abs() > COVER_EPS;
+    if off_line(c.a) || off_line(c.b) || off_line(d.a) || off_line(d.b) {
+        return None;
+    }
+    let t = |p: Point| (p - base).dot(&dir);
+    let (c0, c1) = (t(c.a).min(t(c.b)), t(c.a).max(t(c.b)));
+    let (d0, d1) = (t(d.a).min(t(d.b)), t(d.a).max(t(d.b)));
+    if d0 > c1 + COVER_EPS || c0 > d1 + COVER_EPS {
+        return None;
+    }
+    let (lo, hi) = (c0.min(d0), c1.max(d1));
+    Some(Capsule::new(base + dir * lo, base + dir * hi, c.radius))
 }
 
 /// Distance between segments `p0`–`p1` and `q0`–`q1`.
@@ -518,6 +592,25 @@ mod tests {
         );
         // gap 0.7 > 0.6: passable
         assert!(far.distance(Point::new(0.45, 0.0)) > 0.3);
+    }
+
+    #[test]
+    fn points_along_a_wall_merge_into_one_capsule_covering_the_wall() {
+        let mut m = ObstacleMemory::new(0.3, None);
+        for k in 0..20 {
+            m.insert(
+                Disc {
+                    center: Point::new(k as f64 * 0.3, 1.0),
+                    radius: 0.0,
+                },
+                0.0,
+            );
+        }
+        assert_eq!(m.capsules().len(), 1, "{:?}", m.capsules());
+        for k in 0..=57 {
+            assert!(m.distance(Point::new(k as f64 * 0.1, 1.0)) <= 1e-9);
+        }
+        assert!((m.distance(Point::new(2.0, 1.5)) - 0.5).abs() < 1e-9);
     }
 
     #[test]
