@@ -288,7 +288,7 @@ impl Planner {
             })?;
 
         let centres: Vec<Point> = out.cells.iter().map(|&c| grid.center(c)).collect();
-        let mut path = attach_endpoints(map, &centres, req)?;
+        let mut path = attach_endpoints(map, &centres, req, out.nodes_expanded)?;
         if req.smoothing {
             path = floyd_smooth(grid, field, &path, d, req.max_turn_angle);
         }
@@ -376,61 +376,77 @@ fn endpoint_cell(map: &ProcessedMap, p: Coord, which: Endpoint, d: f64) -> Resul
     Ok(cell)
 }
 
-/// Replaces the first and last cell centres by the requested points (see
-/// [`Planner::plan`]).
+/// Joins the requested start and goal points to the grid path of cell
+/// centres (see [`Planner::plan`]).
+///
+/// The start point is joined to the first node c_m, trying m = 1, 0, 2, 3, …,
+/// whose segment keeps clearance > D and whose turn at c_m is within the
+/// limit; the goal likewise from the last such node. If only the turn limit
+/// prevents every join, no path satisfies the request: `Unreachable`.
 fn attach_endpoints(
     map: &ProcessedMap,
     centres: &[Point],
     req: &PlanRequest,
+    nodes_expanded: usize,
 ) -> Result<Vec<Point>, PlanError> {
     let (grid, field, d) = (&map.grid, &map.clearance, req.safety_distance);
     let limit = req.max_turn_angle.map_or(f64::INFINITY, |a| a + ANGLE_EPS);
+    let clear = |a: Point, b: Point| segment_clear(grid, field, a, b, d);
     let s = req.start.to_point();
     let g = req.goal.to_point();
-    let mut path: Vec<Point> = Vec::with_capacity(centres.len() + 2);
-    path.push(s);
-    path.extend_from_slice(centres);
-    path.push(g);
-    let tail_ok = |path: &[Point], from: usize, to: usize| -> bool {
-        segment_clear(grid, field, path[from], path[to], d)
-    };
-    // Start side: path = [s, c0, c1, ...].
-    if path[1] == s {
-        path.remove(1);
+    let n = centres.len();
+
+    // Start side.
+    let mut path: Vec<Point> = Vec::with_capacity(n + 2);
+    if centres[0] == s {
+        path.extend_from_slice(centres);
     } else {
-        if !tail_ok(&path, 0, 1) {
-            return Err(PlanError::TooClose {
-                which: Endpoint::Start,
-                point: req.start,
-                clearance: segment_clearance(grid, field, s, path[1]),
-                safety_distance: d,
-            });
-        }
-        let n = path.len();
-        if n >= 3 {
-            let turn_ok = n < 4 || turn_angle(s, path[2], path[3]) <= limit;
-            if turn_ok && tail_ok(&path, 0, 2) {
-                path.remove(1);
+        let order = (1..2.min(n)).chain(std::iter::once(0)).chain(2..n);
+        let join = order.into_iter().find(|&m| {
+            (m + 1 == n || turn_angle(s, centres[m], centres[m + 1]) <= limit)
+                && clear(s, centres[m])
+        });
+        match join {
+            Some(m) => {
+                path.push(s);
+                path.extend_from_slice(&centres[m..]);
+            }
+            None => {
+                return Err(endpoint_failure(
+                    map,
+                    req,
+                    Endpoint::Start,
+                    centres[0],
+                    nodes_expanded,
+                ))
             }
         }
     }
-    // Goal side: path = [..., c_{n-1}, c_n, g].
-    let n = path.len();
-    if path[n - 2] == g {
-        path.remove(n - 2);
-    } else {
-        if !tail_ok(&path, n - 2, n - 1) {
-            return Err(PlanError::TooClose {
-                which: Endpoint::Goal,
-                point: req.goal,
-                clearance: segment_clearance(grid, field, path[n - 2], g),
-                safety_distance: d,
-            });
-        }
-        if n >= 3 {
-            let turn_ok = n < 4 || turn_angle(path[n - 4], path[n - 3], g) <= limit;
-            if turn_ok && tail_ok(&path, n - 3, n - 1) {
-                path.remove(n - 2);
+
+    // Goal side: path = [p_0 = s, …, p_k].
+    let k = path.len() - 1;
+    if path[k] != g {
+        let order = k
+            .checked_sub(1)
+            .into_iter()
+            .chain(std::iter::once(k))
+            .chain((0..k.saturating_sub(1)).rev());
+        let join = order.into_iter().find(|&m| {
+            (m == 0 || turn_angle(path[m - 1], path[m], g) <= limit) && clear(path[m], g)
+        });
+        match join {
+            Some(m) => {
+                path.truncate(m + 1);
+                path.push(g);
+            }
+            None => {
+                return Err(endpoint_failure(
+                    map,
+                    req,
+                    Endpoint::Goal,
+                    centres[n - 1],
+                    nodes_expanded,
+                ))
             }
         }
     }
@@ -438,6 +454,32 @@ fn attach_endpoints(
         path.pop();
     }
     Ok(path)
+}
+
+/// Why an endpoint could not be joined: its own stub to its cell centre is
+/// too close to an obstacle, or only the turn limit prevented every join.
+fn endpoint_failure(
+    map: &ProcessedMap,
+    req: &PlanRequest,
+    which: Endpoint,
+    centre: Point,
+    nodes_expanded: usize,
+) -> PlanError {
+    let point = match which {
+        Endpoint::Start => req.start,
+        Endpoint::Goal => req.goal,
+    };
+    let c = segment_clearance(&map.grid, &map.clearance, point.to_point(), centre);
+    if c <= req.safety_distance {
+        PlanError::TooClose {
+            which,
+            point,
+            clearance: c,
+            safety_distance: req.safety_distance,
+        }
+    } else {
+        PlanError::Unreachable { nodes_expanded }
+    }
 }
 
 /// Start, every turning point, goal.

@@ -168,7 +168,9 @@ fn walk(
                 if !occ[row + i as usize] {
                     continue;
                 }
-                let dd = segment_square_distance(x, y, qx, qy, i, j);
+                // Against the whole segment: exact even where it merely touches a
+                // corner (interpolated piece ends would round off it).
+                let dd = segment_square_distance(a.0, a.1, b.0, b.1, i, j);
                 if let Some(d) = clear_threshold {
                     if dd <= d {
                         return dd;
@@ -305,6 +307,15 @@ mod tests {
         }
         let d = segment_square_distance(-2.0, 3.0, 3.0, 1.7, 0, 0);
         assert!((d - s).abs() < 1e-6 && d <= s + 1e-12);
+    }
+
+    #[test]
+    fn a_segment_through_an_obstacle_corner_is_not_clear_at_zero_distance() {
+        let g = OccupancyGrid::from_fn(15, 8, |i, j| (i, j) == (12, 0));
+        let f = ClearanceField::new(&g);
+        let (a, b) = (Point::new(13.5, 0.5), Point::new(11.5, 2.5));
+        assert!(!segment_clear(&g, &f, a, b, 0.0));
+        assert_eq!(segment_clearance(&g, &f, a, b), 0.0);
     }
 
     #[test]
