@@ -83,6 +83,9 @@ pub enum ApiError {
     Overloaded(String),
     #[error("database error: {0}")]
     Database(#[from] sqlx::Error),
+    /// The database does not answer (readiness).
+    #[error("{0}")]
+    DatabaseUnavailable(String),
     #[error("internal error: {0}")]
     Internal(String),
     /// Any other status (used when converting foreign error responses).
@@ -104,7 +107,7 @@ impl ApiError {
             InvalidMap(_) => StatusCode::UNPROCESSABLE_ENTITY,
             Plan(PlanError::DeadlineExceeded { .. }) => StatusCode::SERVICE_UNAVAILABLE,
             Plan(_) => StatusCode::UNPROCESSABLE_ENTITY,
-            Overloaded(_) => StatusCode::SERVICE_UNAVAILABLE,
+            Overloaded(_) | DatabaseUnavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
             Database(_) | Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
             Status { status, .. } => *status,
         }
@@ -126,6 +129,7 @@ impl ApiError {
             Plan(e) => e.code(),
             Overloaded(_) => "overloaded",
             Database(_) => "database",
+            DatabaseUnavailable(_) => "database_unavailable",
             Internal(_) => "internal",
             Status { status, .. } => status_code_name(*status),
         }
@@ -146,6 +150,7 @@ impl ApiError {
             Plan(PlanError::InvalidParameter { .. }) => "Invalid parameter",
             MapNotFound { .. } => "Map not found",
             Overloaded(_) => "Service busy",
+            DatabaseUnavailable(_) => "Database unavailable",
             _ => self.status().canonical_reason().unwrap_or("Error"),
         }
     }

@@ -175,7 +175,25 @@ fn with_location(status: StatusCode, detail: MapDetail) -> Response {
     })),
     responses(
         (status = 201, description = "Map stored and preprocessed", body = MapDetail,
-            headers(("Location" = String, description = "/maps/{id}"))),
+            headers(("Location" = String, description = "/maps/{id}")), example = json!({
+            "id": "df01b61e1a264236aa7752ef45fa8590", "name": "demo", "created": "2026-12-12T14:07:31.940Z",
+            "width": 20, "height": 20,
+            "original": {"name": "demo", "bounds": {"min": [0.0, 0.0], "max": [20.0, 20.0]}, "resolution": 1.0,
+                "obstacles": [
+                    {"type": "polygon", "vertices": [[4.0, 4.0], [8.0, 4.0], [8.0, 9.0], [4.0, 9.0]]},
+                    {"type": "circle", "center": [14.0, 14.0], "radius": 2.5}]},
+            "processed": {"name": "demo", "bounds": {"min": [0.0, 0.0], "max": [20.0, 20.0]}, "resolution": 1.0,
+                "width": 20, "height": 20, "occupied": 52, "occupied_fraction": 0.13,
+                "polygons": [
+                    {"source_index": 0, "from_arc": false, "was_concave": false, "concave_vertices": [],
+                        "vertices": [[4.0, 4.0], [8.0, 4.0], [8.0, 9.0], [4.0, 9.0]]},
+                    {"source_index": 1, "from_arc": true, "was_concave": true, "concave_vertices": [2, 7, 12, 17],
+                        "vertices": [[11.5, 12.5], [12.5, 11.5], [15.5, 11.5], [16.5, 12.5], [16.5, 15.5],
+                            [15.5, 16.5], [12.5, 16.5], [11.5, 15.5]]}],
+                "preprocess_us": 56,
+                "grid": {"width": 20, "height": 20, "encoding": "rle-free-first",
+                    "runs": [84, 4, 16, 4, 16, 4, 16, 4, 16, 4, 64, 4, 15, 6, 14, 6, 14, 6, 14, 6, 15, 4, 64]}}
+        })),
         (status = 200, description = "The identical map already existed (idempotent retry)", body = MapDetail,
             headers(("Location" = String, description = "/maps/{id}"))),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -258,7 +276,11 @@ fn parse_cursor(s: &str) -> Option<ListCursor> {
     get, path = "/maps", tag = "maps",
     params(ListParams),
     responses(
-        (status = 200, description = "One page of maps", body = MapPage),
+        (status = 200, description = "One page of maps", body = MapPage, example = json!({
+            "items": [{"id": "df01b61e1a264236aa7752ef45fa8590", "name": "demo",
+                "created": "2026-12-12T14:07:31.940Z", "width": 20, "height": 20}],
+            "next_cursor": null
+        })),
         (status = 400, description = "Bad `limit` or `cursor`", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or unknown API key", body = Problem, content_type = "application/problem+json"),
     ),

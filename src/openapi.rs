@@ -278,6 +278,38 @@ mod tests {
     }
 
     #[test]
+    fn examples_are_real_requests_and_responses() {
+        use skyplan_core::map::MapSpec;
+        let doc = spec();
+        let json_of = |v: &Value| v["content"]["application/json"]["example"].clone();
+        let map: MapSpec =
+            serde_json::from_value(json_of(&doc["paths"]["/maps"]["post"]["requestBody"])).unwrap();
+        let created: crate::maps::MapDetail =
+            serde_json::from_value(json_of(&doc["paths"]["/maps"]["post"]["responses"]["201"]))
+                .unwrap();
+        assert_eq!(created.original, map);
+        // The example id is the id the open service gives the example map.
+        let normalized = serde_json::to_string(&map).unwrap();
+        let id = crate::maps::map_id(&crate::auth::Owner::anonymous(), &normalized);
+        assert_eq!(created.id, id);
+        let page: crate::maps::MapPage =
+            serde_json::from_value(json_of(&doc["paths"]["/maps"]["get"]["responses"]["200"]))
+                .unwrap();
+        assert_eq!(page.items[0].id, id);
+        let body: crate::plan::GlobalPlanBody = serde_json::from_value(
+            doc["components"]["schemas"]["GlobalPlanBody"]["example"].clone(),
+        )
+        .unwrap();
+        assert_eq!(body.map_id, id);
+        let plan: skyplan_core::plan::Plan = serde_json::from_value(json_of(
+            &doc["paths"]["/plan/global"]["post"]["responses"]["200"],
+        ))
+        .unwrap();
+        assert_eq!(plan.path.first(), Some(&body.start));
+        assert_eq!(plan.path.last(), Some(&body.goal));
+    }
+
+    #[test]
     fn error_responses_are_problem_json() {
         let doc = spec();
         for (path, item) in doc["paths"].as_object().unwrap() {

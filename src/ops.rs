@@ -55,9 +55,11 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
         })),
         Ok(Err(e)) => {
             tracing::warn!(error = %e, "readiness: database unreachable");
-            Err(ApiError::Overloaded("the database is unreachable".into()))
+            Err(ApiError::DatabaseUnavailable(
+                "the database is unreachable".into(),
+            ))
         }
-        Err(_) => Err(ApiError::Overloaded(
+        Err(_) => Err(ApiError::DatabaseUnavailable(
             "the database did not answer within 2 s".into(),
         )),
     }

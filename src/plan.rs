@@ -27,7 +27,7 @@ pub fn routes() -> Router<AppState> {
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({
-    "map_id": "3f2a9c0d5e6b7a8f9e0d1c2b3a4f5e6d",
+    "map_id": "df01b61e1a264236aa7752ef45fa8590",
     "start": [0.5, 0.5],
     "goal": [19.5, 19.5],
     "algorithm": "improved",
@@ -113,7 +113,22 @@ fn algorithm_label(a: Algorithm) -> &'static str {
     post, path = "/plan/global", tag = "planning",
     request_body = GlobalPlanBody,
     responses(
-        (status = 200, description = "The planned path", body = Plan),
+        (status = 200, description = "The planned path", body = Plan, example = json!({
+            "algorithm": "improved",
+            "path": [[0.5, 0.5], [9.5, 3.5], [18.5, 11.5], [19.5, 19.5]],
+            "grid_path": [[0, 0], [1, 1], [2, 2], [3, 2], [4, 2], [5, 2], [6, 2], [7, 2], [8, 2], [9, 3],
+                [10, 4], [11, 5], [12, 6], [13, 7], [14, 8], [15, 9], [16, 9], [17, 10], [18, 11], [19, 12],
+                [19, 13], [19, 14], [19, 15], [19, 16], [19, 17], [19, 18], [19, 19]],
+            "key_nodes": [[0.5, 0.5], [9.5, 3.5], [18.5, 11.5], [19.5, 19.5]],
+            "length": 29.590685307595983,
+            "turns": 2,
+            "max_turn_angle": 0.7197989915664096,
+            "min_clearance": 0.9486832980505139,
+            "nodes_expanded": 31,
+            "planning_time_us": 62,
+            "obstacle_coefficient": 0.1440443213296399,
+            "heuristic_weight": 1.4277360311489062
+        })),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or unknown API key", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such map (`field`: `map_id`)", body = Problem, content_type = "application/problem+json"),

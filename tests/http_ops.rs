@@ -247,3 +247,16 @@ async fn shutdown_lets_an_in_flight_request_finish() {
     drop(conn);
     stopping.await.unwrap();
 }
+
+#[tokio::test]
+async fn readiness_fails_when_the_database_is_gone() {
+    let s = TestServer::start(|c| c.retry_after_secs = 3).await;
+    s.handle.as_ref().unwrap().state.db.close().await;
+    let res = s.get("/readyz").await;
+    assert_eq!(res.headers()["retry-after"], "3");
+    assert_problem(res, 503, "database_unavailable").await;
+    // Liveness does not depend on the database.
+    assert_eq!(s.get("/healthz").await.status(), StatusCode::OK);
+    // Database-backed routes fail cleanly as problems.
+    assert_problem(s.get("/maps").await, 500, "database").await;
+}
