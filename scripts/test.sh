@@ -3,6 +3,7 @@
 #   1. formatting check
 #   2. every Rust test (core unit/property tests, MovingAI sample, CLI, HTTP
 #      integration, end-to-end), built once in release and reused below
+#      (the viewer test drives Debian's headless Chromium, installed here)
 #   3. container files validated (compose spec, hadolint) and the release
 #      binary the image would contain answers /healthz
 set -euo pipefail
@@ -11,6 +12,9 @@ export CARGO_TERM_COLOR=never
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
+
+echo "== browser for the viewer test"
+bash scripts/install-browser.sh
 
 echo "== cargo test (release)"
 cargo test --release --locked --workspace

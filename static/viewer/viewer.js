@@ -83,7 +83,8 @@ async function selectMap(id) {
   setStatus("map-status", "loading map…");
   try {
     const map = await api("GET", `/maps/${encodeURIComponent(id)}`);
-    const grid = await api("GET", `/maps/${encodeURIComponent(id)}/grid`);
+    const body = await api("GET", `/maps/${encodeURIComponent(id)}/grid`);
+    const grid = body.grid || body; // MapGrid {map_id, bounds, resolution, grid: RleGrid}
     state.mapId = id;
     state.map = map;
     state.view = map.processed || map;
@@ -272,7 +273,12 @@ async function simulate() {
     state.flight = res.trajectory.map((p) => (Array.isArray(p) ? p : [p.x, p.y]));
     $("flight-figures").textContent = `fused flight: ${res.outcome}, flown ${fmt(res.flown_length)}, flight time ${fmt(res.flight_time)}, compute ${res.compute_time_us} µs`;
     document.body.dataset.simulated = res.outcome;
-    replay();
+    if (state.noReplay) {
+      state.flightShown = state.flight.length;
+      draw();
+    } else {
+      replay();
+    }
     setStatus("plan-status", `simulation: ${res.outcome}`, !res.success);
   } catch (e) {
     setStatus("plan-status", e.message, true);
@@ -295,4 +301,21 @@ $("reload-maps").addEventListener("click", loadMaps);
 $("plan").addEventListener("click", planBoth);
 $("simulate").addEventListener("click", simulate);
 $("canvas").setAttribute("viewBox", `0 0 ${SIZE} ${SIZE}`);
-loadMaps();
+
+// Deep links: /viewer?map=ID&start=x,y&goal=x,y[&plan=1][&simulate=1][&unknown=1][&replay=0]
+// select a map, fill in the mission and run it, so a link (or a headless
+// browser) can show a scenario without clicking.
+async function boot() {
+  await loadMaps();
+  const q = new URLSearchParams(window.location.search);
+  if (q.get("key")) $("api-key").value = q.get("key");
+  if (!q.get("map")) return;
+  await selectMap(q.get("map"));
+  if (q.get("start")) $("start").value = q.get("start");
+  if (q.get("goal")) $("goal").value = q.get("goal");
+  if (q.get("unknown") === "1") $("unknown-on").checked = true;
+  state.noReplay = q.get("replay") === "0";
+  if (q.get("plan") === "1") await planBoth();
+  if (q.get("simulate") === "1") await simulate();
+}
+boot();
