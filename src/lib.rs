@@ -15,6 +15,7 @@ pub mod maps;
 pub mod metrics;
 pub mod openapi;
 pub mod ops;
+pub mod pictures;
 pub mod plan;
 pub mod render;
 pub mod server;

@@ -33,6 +33,7 @@ pub const API_VERSION: &str = "0.1.0";
         crate::maps::get_map,
         crate::maps::get_grid,
         crate::maps::delete_map,
+        crate::pictures::render,
         crate::plan::plan_global,
         crate::simulate::simulate,
         crate::local::upgrade,

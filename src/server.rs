@@ -36,6 +36,7 @@ pub fn protected_routes() -> Router<AppState> {
         .merge(crate::plan::routes())
         .merge(crate::local::routes())
         .merge(crate::simulate::routes())
+        .merge(crate::pictures::routes())
 }
 
 /// Routes open to everyone: health, readiness, metrics, the OpenAPI document,
