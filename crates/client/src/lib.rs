@@ -12,3 +12,7 @@ mod generated {
 }
 
 pub use generated::*;
+
+/// The HTTP client crate the generated code is built on (for custom headers,
+/// e.g. `Authorization: Bearer KEY`, via [`Client::new_with_client`]).
+pub use reqwest;
