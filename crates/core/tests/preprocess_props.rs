@@ -445,3 +445,29 @@ fn clipped_area(poly: &[Point], i: f64, j: f64) -> f64 {
     }
     skyplan_core::geometry::signed_area(&cur).abs()
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// What a circle occupies, exactly: the cells its disc overlaps with
+    /// positive area, plus the cells the convex-filled polygon of its
+    /// locating points overlaps (section 2.2's polygon P1..Pn) — nothing else.
+    #[test]
+    fn circle_occupies_its_disc_and_its_locating_polygon_only(
+        cx in 2.0f64..14.0, cy in 2.0f64..14.0, r in 0.05f64..7.0,
+    ) {
+        let sp = spec(Point::new(0.0, 0.0), 16.0, 1.0, vec![Obstacle::Circle { center: c(Point::new(cx, cy)), radius: r }]);
+        let m = preprocess(&sp, &MapLimits::default()).unwrap();
+        let hull: Vec<Point> = m.polygons[0].vertices.iter().map(|v| v.to_point()).collect();
+        for j in 0..16 {
+            for i in 0..16 {
+                let (x0, y0) = (i as f64, j as f64);
+                let dx = (x0 - cx).max(cx - x0 - 1.0).max(0.0);
+                let dy = (y0 - cy).max(cy - y0 - 1.0).max(0.0);
+                let disc = (dx * dx + dy * dy).sqrt() < r;
+                let poly = hull.len() >= 3 && clipped_area(&hull, x0, y0) > 0.0;
+                prop_assert_eq!(m.grid.is_occupied(i, j), disc || poly, "cell ({}, {})", i, j);
+            }
+        }
+    }
+}
