@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 mod validate;
-pub use validate::{MAX_COORDINATE, MAX_NAME_CHARS};
+pub use validate::{MAX_COORDINATE, MAX_NAME_CHARS, MAX_OBSTACLE_VERTICES};
 
 /// An `[x, y]` coordinate pair; on the wire a JSON array of two numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -197,6 +197,14 @@ pub enum MapError {
         segment_b: usize,
         closing: usize,
     },
+    #[error("obstacles[{index}].{list}: at most {limit} entries per obstacle, got {count}")]
+    TooManyVertices {
+        index: usize,
+        /// `"vertices"` or `"segments"`.
+        list: &'static str,
+        count: usize,
+        limit: usize,
+    },
     #[error("{field}: magnitude must be at most {limit:e}, got {value:e}")]
     OutOfRange {
         field: String,
@@ -230,6 +238,7 @@ impl MapError {
             }
             MapError::CurveSelfIntersecting { index, .. } => format!("obstacles[{index}].segments"),
             MapError::OutOfRange { field, .. } => field.clone(),
+            MapError::TooManyVertices { index, list, .. } => format!("obstacles[{index}].{list}"),
         }
     }
 
@@ -251,6 +260,7 @@ impl MapError {
             MapError::DegenerateSegment { .. } => "degenerate_segment",
             MapError::CurveSelfIntersecting { .. } => "self_intersecting",
             MapError::OutOfRange { .. } => "out_of_range",
+            MapError::TooManyVertices { .. } => "too_many_vertices",
         }
     }
 }

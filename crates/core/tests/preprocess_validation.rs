@@ -501,3 +501,35 @@ fn rejects_unknown_obstacle_type() {
     let e = parse(&with_obstacle(r#"{"type":"ellipse","center":[1,1]}"#)).unwrap_err();
     assert!(e.contains("ellipse"), "{e}");
 }
+
+#[test]
+fn rejects_polygon_with_too_many_vertices() {
+    let n = skyplan_core::map::MAX_OBSTACLE_VERTICES + 1;
+    let v: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let t = k as f64 * TAU / n as f64;
+            [5.0 + 4.0 * t.cos(), 5.0 + 4.0 * t.sin()]
+        })
+        .collect();
+    let e = err_of(poly(&v));
+    assert_eq!(e.field(), "obstacles[2].vertices");
+    assert_eq!(e.code(), "too_many_vertices");
+}
+
+#[test]
+fn accepts_spiky_star_at_the_vertex_cap() {
+    // Every edge runs from near the centre to the rim: the contrived case for
+    // the edge sweep, still accepted (and simple).
+    let n = skyplan_core::map::MAX_OBSTACLE_VERTICES;
+    let v: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let t = k as f64 * TAU / n as f64;
+            let r = if k % 2 == 0 { 4.0 } else { 0.01 };
+            [5.0 + r * t.cos(), 5.0 + r * t.sin()]
+        })
+        .collect();
+    assert_eq!(
+        map_with(vec![poly(&v)]).validate(&MapLimits::default()),
+        Ok(())
+    );
+}

@@ -15,6 +15,8 @@
 //!   curve; more than a full turn would retrace itself). The boundary must be
 //!   a simple closed curve enclosing positive area. The closing line back to
 //!   `start` counts as segment `segments.len()` in error messages.
+//! - A polygon has at most [`MAX_OBSTACLE_VERTICES`] vertices, a curve at most
+//!   as many segments.
 //! - Obstacles may lie partly or wholly outside the bounds; only the part
 //!   inside is rasterized.
 
@@ -28,6 +30,11 @@ use std::f64::consts::TAU;
 pub const MAX_COORDINATE: f64 = 1e12;
 /// Longest accepted map name, in characters.
 pub const MAX_NAME_CHARS: usize = 200;
+/// Most vertices of one polygon, or segments of one curve. The
+/// self-intersection check sweeps edges in x order and is near-linear for
+/// ordinary shapes, but quadratic for contrived ones (many long edges through
+/// one spot); the cap bounds that to well under a second per obstacle.
+pub const MAX_OBSTACLE_VERTICES: usize = 10_000;
 
 fn number(field: impl FnOnce() -> String, v: f64) -> Result<(), MapError> {
     if !v.is_finite() {
@@ -118,6 +125,14 @@ fn validate_polygon(index: usize, vertices: &[Coord]) -> Result<(), MapError> {
     for (k, v) in vertices.iter().enumerate() {
         coord(|| format!("obstacles[{index}].vertices[{k}]"), *v)?;
     }
+    if vertices.len() > MAX_OBSTACLE_VERTICES {
+        return Err(MapError::TooManyVertices {
+            index,
+            list: "vertices",
+            count: vertices.len(),
+            limit: MAX_OBSTACLE_VERTICES,
+        });
+    }
     if vertices.len() < 3 {
         return Err(MapError::TooFewVertices {
             index,
@@ -154,6 +169,14 @@ fn validate_curve(
     coord(|| format!("obstacles[{index}].start"), start)?;
     if segments.is_empty() {
         return Err(MapError::EmptyCurve { index });
+    }
+    if segments.len() > MAX_OBSTACLE_VERTICES {
+        return Err(MapError::TooManyVertices {
+            index,
+            list: "segments",
+            count: segments.len(),
+            limit: MAX_OBSTACLE_VERTICES,
+        });
     }
     let mut steps = Vec::with_capacity(segments.len());
     let mut cur = start.to_point();
