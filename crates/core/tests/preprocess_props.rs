@@ -471,3 +471,52 @@ proptest! {
         }
     }
 }
+
+/// All-pairs reference for the polygon simplicity check.
+fn brute_self_intersects(p: &[Point]) -> bool {
+    use skyplan_core::geometry::{adjacent_edges_overlap, segments_intersect};
+    let n = p.len();
+    for k in 0..n {
+        for l in k + 1..n {
+            let (a, b, cc, d) = (p[k], p[(k + 1) % n], p[l], p[(l + 1) % n]);
+            let hit = if l == k + 1 {
+                adjacent_edges_overlap(a, b, d)
+            } else if k == 0 && l == n - 1 {
+                adjacent_edges_overlap(cc, d, b)
+            } else {
+                segments_intersect(a, b, cc, d)
+            };
+            if hit {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn swept_self_intersection_check_matches_all_pairs(
+        pts in prop::collection::vec((0i32..12, 0i32..12), 3..14),
+    ) {
+        // Small integer coordinates: many touching and collinear cases.
+        let p: Vec<Point> = pts.iter().map(|&(x, y)| Point::new(x as f64, y as f64)).collect();
+        prop_assert_eq!(
+            skyplan_core::geometry::first_self_intersection(&p).is_some(),
+            brute_self_intersects(&p)
+        );
+    }
+
+    #[test]
+    fn star_polygons_are_accepted(
+        angles in prop::collection::vec(0.0f64..0.45, 3..40),
+        radii in prop::collection::vec(0.5f64..20.0, 40),
+        cw in any::<bool>(),
+    ) {
+        let poly = star(Point::new(25.0, 25.0), &angles, &radii, None, cw);
+        let sp = spec(Point::new(0.0, 0.0), 50.0, 1.0, vec![Obstacle::Polygon { vertices: poly.iter().copied().map(c).collect() }]);
+        prop_assert_eq!(sp.validate(&MapLimits::default()), Ok(()));
+    }
+}
