@@ -7,7 +7,9 @@
 use crate::auth::Owner;
 use crate::error::{ApiError, Problem};
 use crate::maps::is_map_id;
-use crate::render::{render_svg, Overlays, PathOverlay, RenderError};
+use crate::render::{
+    mission_overlays, render_svg, MissionError, MissionPicture, Overlays, RenderError,
+};
 use crate::state::AppState;
 use axum::extract::{Path, Query, State};
 use axum::http::header;
@@ -17,9 +19,8 @@ use axum::Router;
 use serde::Deserialize;
 use skyplan_core::dwa::PlannerKind;
 use skyplan_core::map::{Coord, Obstacle};
-use skyplan_core::plan::{plan, Algorithm, PlanRequest};
-use skyplan_core::sim::{simulate_until, SimRequest};
-use std::time::Instant;
+use skyplan_core::plan::Algorithm;
+use skyplan_core::sim::SimError;
 use utoipa::IntoParams;
 
 pub fn routes() -> Router<AppState> {
@@ -104,13 +105,6 @@ fn parse_algorithms(v: &Option<String>) -> Result<Vec<Algorithm>, ApiError> {
     Ok(out)
 }
 
-fn label(a: Algorithm) -> &'static str {
-    match a {
-        Algorithm::Standard => "standard A*",
-        Algorithm::Improved => "improved A*",
-    }
-}
-
 /// Render a map as SVG.
 ///
 /// The grid, occupied cells, the obstacles as uploaded (outlined) and as
@@ -186,81 +180,43 @@ pub async fn render(
     };
 
     let map = state.load_map(&owner, &id).await?;
-    let budget = state.config.plan_budget();
-    let max_expansions = state.config.plan_max_expansions;
-    let sim_budget = state.config.local.simulate_budget();
-    let sim_steps = usize::try_from(state.config.local.simulate_max_steps).unwrap_or(usize::MAX);
-    let show_keys = q.key_nodes.unwrap_or(true);
-    let corridor = q.corridor.unwrap_or(false);
     let grid_lines = q.grid_lines.unwrap_or(false);
-    let deadline = tokio::time::Instant::now() + budget + sim_budget;
+    let mission = match (start, goal) {
+        (Some(s), Some(g)) => {
+            let mut m = MissionPicture::new(s, g);
+            m.algorithms = algorithms;
+            m.safety_distance = d;
+            m.key_nodes = q.key_nodes.unwrap_or(true);
+            m.corridor = q.corridor.unwrap_or(false);
+            m.flight = planner;
+            m.unknown = unknown;
+            m.max_expansions = state.config.plan_max_expansions;
+            m.max_steps =
+                usize::try_from(state.config.local.simulate_max_steps).unwrap_or(usize::MAX);
+            m.plan_budget = state.config.plan_budget();
+            m.flight_budget = state.config.local.simulate_budget();
+            Some(m)
+        }
+        _ => None,
+    };
+    let budget = state.config.plan_budget() * 2 + state.config.local.simulate_budget();
     let svg = state
         .jobs
         .run(
             "rendering",
-            deadline,
+            tokio::time::Instant::now() + budget,
             move || -> Result<String, ApiError> {
                 let m = &map.map;
-                let mut ov = Overlays {
-                    start,
-                    goal,
-                    grid_lines,
-                    ..Default::default()
+                let mut ov = match &mission {
+                    Some(mission) => mission_overlays(m, mission).map_err(|e| match e {
+                        MissionError::Plan(p) | MissionError::Flight(SimError::Plan(p)) => {
+                            ApiError::Plan(p)
+                        }
+                        MissionError::Flight(other) => ApiError::Overloaded(other.to_string()),
+                    })?,
+                    None => Overlays::default(),
                 };
-                if let (Some(s), Some(g)) = (start, goal) {
-                    for a in &algorithms {
-                        let mut req = PlanRequest::new(s, g, *a);
-                        req.safety_distance = d;
-                        req.max_expansions = max_expansions;
-                        req.deadline = Some(Instant::now() + budget);
-                        let p = plan(m, &req)?;
-                        ov.paths.push(PathOverlay {
-                            label: format!(
-                                "{} — length {:.2}, {} turns",
-                                label(*a),
-                                p.length,
-                                p.turns
-                            ),
-                            key_nodes: if show_keys {
-                                p.key_nodes.clone()
-                            } else {
-                                vec![]
-                            },
-                            points: p.path,
-                            corridor: if corridor { d } else { 0.0 },
-                            dashed: false,
-                        });
-                    }
-                    if let Some(kind) = planner {
-                        let mut req = SimRequest::new(s, g, kind);
-                        req.unknown_obstacles = unknown.clone();
-                        req.max_steps = Some(sim_steps);
-                        let r = simulate_until(m, &req, Some(Instant::now() + sim_budget))
-                            .map_err(|e| match e {
-                                skyplan_core::sim::SimError::Plan(p) => ApiError::Plan(p),
-                                other => ApiError::Overloaded(other.to_string()),
-                            })?;
-                        let name = match kind {
-                            PlannerKind::Fusion => "fused flight",
-                            PlannerKind::Dwa => "standard DWA flight",
-                        };
-                        ov.paths.push(PathOverlay {
-                            label: format!(
-                                "{name} — {}, flown {:.2}",
-                                serde_json::to_value(r.outcome)
-                                    .ok()
-                                    .and_then(|v| v.as_str().map(str::to_string))
-                                    .unwrap_or_default(),
-                                r.flown_length
-                            ),
-                            points: r.trajectory.iter().map(|p| Coord::new(p.x, p.y)).collect(),
-                            key_nodes: vec![],
-                            corridor: 0.0,
-                            dashed: true,
-                        });
-                    }
-                }
-                ov.unknown = unknown;
+                ov.grid_lines = grid_lines;
                 render_svg(m, &ov).map_err(|e: RenderError| ApiError::Status {
                     status: axum::http::StatusCode::UNPROCESSABLE_ENTITY,
                     detail: e.to_string(),

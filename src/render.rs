@@ -9,9 +9,13 @@
 //! units with the y axis flipped by a single transform, so every shape is
 //! written in map units.
 
+use skyplan_core::dwa::PlannerKind;
 use skyplan_core::map::{Coord, CurveSegment, Obstacle};
+use skyplan_core::plan::{plan, Algorithm, PlanError, PlanRequest};
 use skyplan_core::preprocess::ProcessedMap;
+use skyplan_core::sim::{simulate_until, SimError, SimRequest};
 use std::fmt::Write;
+use std::time::{Duration, Instant};
 
 /// Largest grid (in cells) drawn cell by cell; bigger maps draw occupied
 /// cells row-run by row-run until this many runs, then refuse.
@@ -57,6 +61,131 @@ pub enum RenderError {
     TooLarge { cells: usize, limit: usize },
     #[error("the map has {runs} runs of occupied cells; pictures are drawn up to {limit}")]
     TooComplex { runs: usize, limit: usize },
+}
+
+/// A mission to draw on a map: what `GET /maps/{id}/render.svg` and
+/// `skyplan render` take.
+#[derive(Debug, Clone)]
+pub struct MissionPicture {
+    pub start: Coord,
+    pub goal: Coord,
+    /// Global plans to overlay, in legend order.
+    pub algorithms: Vec<Algorithm>,
+    /// Safety distance D of the plans.
+    pub safety_distance: f64,
+    pub key_nodes: bool,
+    /// Shade the safety corridor (width 2·D) around each plan.
+    pub corridor: bool,
+    /// Fly this planner and draw the flight.
+    pub flight: Option<PlannerKind>,
+    pub unknown: Vec<Obstacle>,
+    /// Search budget of each plan.
+    pub max_expansions: usize,
+    /// Step budget of the flight.
+    pub max_steps: usize,
+    /// Time budget of each plan and of the flight.
+    pub plan_budget: Duration,
+    pub flight_budget: Duration,
+}
+
+impl MissionPicture {
+    /// A mission with the paper's defaults and no overlays yet.
+    pub fn new(start: Coord, goal: Coord) -> Self {
+        MissionPicture {
+            start,
+            goal,
+            algorithms: vec![],
+            safety_distance: skyplan_core::plan::DEFAULT_SAFETY_DISTANCE,
+            key_nodes: true,
+            corridor: false,
+            flight: None,
+            unknown: vec![],
+            max_expansions: skyplan_core::plan::DEFAULT_MAX_EXPANSIONS,
+            max_steps: 100_000,
+            plan_budget: Duration::from_secs(10),
+            flight_budget: Duration::from_secs(30),
+        }
+    }
+}
+
+/// Why the overlays of a mission could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MissionError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error(transparent)]
+    Flight(#[from] SimError),
+}
+
+fn algorithm_label(a: Algorithm) -> &'static str {
+    match a {
+        Algorithm::Standard => "standard A*",
+        Algorithm::Improved => "improved A*",
+    }
+}
+
+/// Plans and flies `mission` on `map` and returns the overlays to draw:
+/// one path per algorithm, then the flight (dashed), with the unknown
+/// obstacles. Labels carry no timings, so pictures stay deterministic.
+pub fn mission_overlays(
+    map: &ProcessedMap,
+    mission: &MissionPicture,
+) -> Result<Overlays, MissionError> {
+    let mut ov = Overlays {
+        start: Some(mission.start),
+        goal: Some(mission.goal),
+        unknown: mission.unknown.clone(),
+        ..Default::default()
+    };
+    for a in &mission.algorithms {
+        let mut req = PlanRequest::new(mission.start, mission.goal, *a);
+        req.safety_distance = mission.safety_distance;
+        req.max_expansions = mission.max_expansions;
+        req.deadline = Some(Instant::now() + mission.plan_budget);
+        let p = plan(map, &req)?;
+        ov.paths.push(PathOverlay {
+            label: format!(
+                "{} — length {:.2}, {} turns",
+                algorithm_label(*a),
+                p.length,
+                p.turns
+            ),
+            key_nodes: if mission.key_nodes {
+                p.key_nodes.clone()
+            } else {
+                vec![]
+            },
+            points: p.path,
+            corridor: if mission.corridor {
+                mission.safety_distance
+            } else {
+                0.0
+            },
+            dashed: false,
+        });
+    }
+    if let Some(kind) = mission.flight {
+        let mut req = SimRequest::new(mission.start, mission.goal, kind);
+        req.unknown_obstacles = mission.unknown.clone();
+        req.max_steps = Some(mission.max_steps);
+        let r = simulate_until(map, &req, Some(Instant::now() + mission.flight_budget))?;
+        let name = match kind {
+            PlannerKind::Fusion => "fused flight",
+            PlannerKind::Dwa => "standard DWA flight",
+        };
+        let outcome = serde_json::to_value(r.outcome)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        ov.paths.push(PathOverlay {
+            label: format!("{name} — {outcome}, flown {:.2}", r.flown_length),
+            points: r.trajectory.iter().map(|p| Coord::new(p.x, p.y)).collect(),
+            key_nodes: vec![],
+            corridor: 0.0,
+            dashed: true,
+        });
+    }
+    Ok(ov)
 }
 
 /// Target size of the longer side of the drawing area, in pixels.

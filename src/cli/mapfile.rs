@@ -29,3 +29,13 @@ pub fn load(path: &Path) -> Result<ProcessedMap, String> {
         serde_json::from_str(&text).map_err(|e| format!("map {shown}: invalid map JSON: {e}"))?;
     preprocess(&spec, &MapLimits::default()).map_err(|e| format!("map {shown}: {e}"))
 }
+
+/// Reads a JSON array of obstacles in the map's obstacle format (the CLI's
+/// `--unknown FILE`).
+pub fn load_obstacles(path: &Path) -> Result<Vec<skyplan_core::map::Obstacle>, String> {
+    let shown = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("unknown obstacles {shown}: cannot read: {e}"))?;
+    serde_json::from_str(&text)
+        .map_err(|e| format!("unknown obstacles {shown}: expected a JSON array of obstacles: {e}"))
+}

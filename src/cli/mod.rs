@@ -11,6 +11,7 @@ pub mod mapfile;
 pub mod movingai;
 pub mod plan;
 pub mod preprocess;
+pub mod render;
 pub mod simulate;
 
 #[derive(Debug, Parser)]
@@ -34,6 +35,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Check standard A* against Moving AI Lab scenarios with known optimal lengths.
     Movingai(movingai::MovingaiArgs),
+    /// Draw a map with plans and a simulated flight as SVG (what GET /maps/{id}/render.svg serves).
+    Render(render::RenderArgs),
     /// Probe a running server's health endpoint (used by the container HEALTHCHECK).
     Healthcheck(healthcheck::HealthcheckArgs),
     /// Run the HTTP service (configuration by flags or SKYPLAN_* environment variables).
@@ -101,6 +104,7 @@ pub fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a),
         Command::Movingai(a) => movingai::run(a),
         Command::Healthcheck(a) => healthcheck::run(a),
+        Command::Render(a) => render::run(a),
         Command::Serve(config) => serve(*config),
         Command::Openapi => {
             print!("{}", crate::openapi::spec_pretty());
