@@ -56,7 +56,7 @@ fn writes_the_picture_to_a_file() {
 }
 
 #[test]
-fn bad_arguments_exit_2_and_no_path_exits_3() {
+fn bad_arguments_exit_2() {
     let o = skyplan(&[
         "render",
         "--map",

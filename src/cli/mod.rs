@@ -50,6 +50,19 @@ pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code when no path exists or the mission failed.
 pub const EXIT_NO_PATH: u8 = 3;
 
+/// The exit code for a planning error: 3 when there is no path (unreachable,
+/// search or time budget exhausted), 2 when the request itself is bad (start
+/// or goal out of bounds, blocked, too close; invalid parameter).
+pub fn plan_exit_code(e: &skyplan_core::plan::PlanError) -> u8 {
+    use skyplan_core::plan::PlanError;
+    match e {
+        PlanError::Unreachable { .. }
+        | PlanError::BudgetExceeded { .. }
+        | PlanError::DeadlineExceeded { .. } => EXIT_NO_PATH,
+        _ => EXIT_BAD_INPUT,
+    }
+}
+
 /// Prints one clear line on stderr and returns the exit code.
 pub fn fail(code: u8, message: impl std::fmt::Display) -> ExitCode {
     eprintln!("skyplan: {message}");

@@ -7,7 +7,7 @@
 //! ```
 
 use super::{fail, mapfile, parse_xy, EXIT_BAD_INPUT, EXIT_NO_PATH};
-use crate::render::{mission_overlays, render_svg, MissionPicture, Overlays};
+use crate::render::{mission_overlays, render_svg, MissionError, MissionPicture, Overlays};
 use skyplan_core::dwa::PlannerKind;
 use skyplan_core::plan::Algorithm;
 use std::path::PathBuf;
@@ -98,6 +98,9 @@ pub fn run(args: RenderArgs) -> ExitCode {
             m.unknown = unknown;
             match mission_overlays(&map, &m) {
                 Ok(o) => o,
+                Err(MissionError::Plan(e)) => {
+                    return fail(super::plan_exit_code(&e), format!("no plan: {e}"))
+                }
                 Err(e) => return fail(EXIT_NO_PATH, e),
             }
         }
