@@ -91,8 +91,8 @@ fn bad_arguments_exit_2() {
     ]);
     assert_eq!(
         o.status.code(),
-        Some(3),
-        "{}",
+        Some(2),
+        "out of bounds is a bad argument: {}",
         String::from_utf8_lossy(&o.stderr)
     );
 }
