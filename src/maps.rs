@@ -435,7 +435,7 @@ pub async fn delete_map(
     if !is_map_id(&id) || !state.db.delete_map(owner.as_str(), &id).await? {
         return Err(ApiError::MapNotFound { id });
     }
-    state.cache.remove(&id);
+    state.forget_map(&id).await;
     tracing::info!(map_id = %id, "map deleted");
     Ok(StatusCode::NO_CONTENT)
 }

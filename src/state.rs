@@ -93,13 +93,26 @@ impl AppState {
             self.metrics.cache_hit();
             return Ok(m);
         }
+        self.with_map_lock(id, self.load_map_uncached(owner, id))
+            .await
+    }
+
+    /// Drops map `id` from the cache after any rebuild of it in flight has
+    /// finished (so a rebuild racing a DELETE cannot leave it cached).
+    pub async fn forget_map(&self, id: &str) {
+        self.with_map_lock(id, async { self.cache.remove(id) })
+            .await
+    }
+
+    /// Runs `f` holding the per-map lock of `id`.
+    async fn with_map_lock<T>(&self, id: &str, f: impl std::future::Future<Output = T>) -> T {
         let lock = {
             let mut loading = self.loading.lock().unwrap_or_else(|p| p.into_inner());
             loading.entry(id.to_string()).or_default().clone()
         };
         let result = {
             let _guard = lock.lock().await;
-            self.load_map_uncached(owner, id).await
+            f.await
         };
         {
             let mut loading = self.loading.lock().unwrap_or_else(|p| p.into_inner());
