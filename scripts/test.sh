@@ -4,7 +4,8 @@
 #   2. every Rust test (core unit/property tests, MovingAI sample, CLI, HTTP
 #      integration, end-to-end), built once in release and reused below
 #      (the viewer test drives Debian's headless Chromium, installed here)
-#   3. container files validated (compose spec, hadolint) and the release
+#   3. schemathesis against the running release server (scripts/schemathesis.sh)
+#   4. container files validated (compose spec, hadolint) and the release
 #      binary the image would contain answers /healthz
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,6 +19,9 @@ bash scripts/install-browser.sh
 
 echo "== cargo test (release)"
 cargo test --release --locked --workspace
+
+echo "== schemathesis (schema fuzzing against the release server)"
+bash scripts/schemathesis.sh
 
 echo "== containers"
 bash scripts/check-containers.sh
