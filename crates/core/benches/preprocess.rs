@@ -158,6 +158,15 @@ fn bench(c: &mut Criterion) {
     g.bench_function("2000x2000_500_mixed_obstacles", |b| {
         b.iter(|| preprocess(black_box(&spec), &limits).unwrap())
     });
+    // Same grid without obstacles: grid allocation + clearance field only, so
+    // the difference to the benchmark above is the obstacle work.
+    let empty = MapSpec {
+        obstacles: vec![],
+        ..spec.clone()
+    };
+    g.bench_function("2000x2000_no_obstacles", |b| {
+        b.iter(|| preprocess(black_box(&empty), &limits).unwrap())
+    });
     g.bench_function("validate_only", |b| {
         b.iter(|| black_box(&spec).validate(&limits).unwrap())
     });
