@@ -298,6 +298,12 @@ pub fn first_intersection(pieces: &[Piece]) -> Option<(usize, usize)> {
     if n < 2 {
         return None;
     }
+    // A closed piece (a full-turn arc) among others: the boundary passes its
+    // start point twice.
+    if let Some(k) = pieces.iter().position(|p| p.from() == p.to()) {
+        let l = (k + 1) % n;
+        return Some((k.min(l), k.max(l)));
+    }
     let eps = 1e-9 * extent(pieces);
     let boxes: Vec<(Point, Point)> = pieces.iter().map(Piece::bbox).collect();
     let mut order: Vec<usize> = (0..n).collect();
@@ -519,6 +525,25 @@ mod tests {
             ],
         );
         assert!(first_intersection(&b).is_some());
+    }
+
+    #[test]
+    fn two_full_circles_through_one_point_intersect() {
+        let b = closed_boundary(
+            p(0.0, 0.0),
+            &[
+                Step::Arc {
+                    center: p(1.0, 0.0),
+                    sweep: TAU,
+                },
+                Step::Arc {
+                    center: p(-1.0, 0.0),
+                    sweep: TAU,
+                },
+            ],
+        );
+        assert_eq!(b.len(), 2);
+        assert_eq!(first_intersection(&b), Some((0, 1)));
     }
 
     #[test]
