@@ -229,6 +229,29 @@ impl DwaPlanner {
         map.clearance.distance_at(Point::new(x, y)).min(edge)
     }
 
+    /// A lower bound of [`Self::known_clearance`] from one read of the field:
+    /// the exact clearance of the cell's centre minus the distance to it.
+    #[inline]
+    fn known_lower_bound(map: &ProcessedMap, x: f64, y: f64) -> f64 {
+        let b = &map.spec.bounds;
+        let edge = (x - b.min.x())
+            .min(b.max.x() - x)
+            .min(y - b.min.y())
+            .min(b.max.y() - y);
+        let g = &map.grid;
+        let r = g.resolution();
+        let o = g.origin();
+        let (fx, fy) = ((x - o.x) / r, (y - o.y) / r);
+        if edge <= 0.0 || !(fx >= 0.0 && fy >= 0.0) {
+            return 0.0;
+        }
+        let i = (fx as usize).min(g.width() - 1);
+        let j = (fy as usize).min(g.height() - 1);
+        let (dx, dy) = (fx - (i as f64 + 0.5), fy - (j as f64 + 0.5));
+        let c = map.clearance.at_index(j * g.width() + i) - (dx * dx + dy * dy).sqrt() * r;
+        c.min(edge)
+    }
+
     fn predict(&mut self, pose: Pose, cmd: Velocity) {
         self.traj.clear();
         let mut p = pose;
@@ -357,13 +380,36 @@ impl DwaPlanner {
                         (ke, ue) = (known0.min(cap), unk0.min(cap));
                         c = ke.min(ue);
                     } else {
-                        let mut kk = cap;
-                        if known0 - s_k < cap {
-                            kk = kk.min(Self::known_clearance(map, x, y));
+                        // At the end point the scores need clearances only up to
+                        // cap − length (free distance = length + clearance, capped),
+                        // and admissibility up to the gap still to cover.
+                        let exact = k == k_end;
+                        let lim = if exact {
+                            (cap - s_k)
+                                .max(radius + (s_k - covered).max(0.0) + 1e-9)
+                                .min(cap)
+                        } else {
+                            cap
+                        };
+                        let mut kk = lim;
+                        if known0 - s_k < lim {
+                            // a cheap lower bound first (cell-centre clearance −
+                            // offset from the centre); the exact read only when
+                            // the bound is too weak for what this point must prove
+                            let lb = Self::known_lower_bound(map, x, y);
+                            let need = if exact {
+                                lim
+                            } else {
+                                radius + (s_k - covered).max(0.0)
+                            };
+                            kk = if lb > need {
+                                kk.min(lb)
+                            } else {
+                                kk.min(Self::known_clearance(map, x, y))
+                            };
                         }
                         // exact capped ue at the end point; elsewhere only the minimum matters
-                        let exact = k == k_end;
-                        let mut uu = cap;
+                        let mut uu = lim;
                         for n in near {
                             let bound = if exact { uu } else { uu.min(kk) };
                             if n.d0 - s_k >= bound {

@@ -22,7 +22,7 @@
 //! | `vehicle.radius` | 0.2 | collision envelope: trajectories closer are discarded |
 //! | `dwa.dt` | 1.0 | control period Δt = trajectory integration step (eq. 7) |
 //! | `dwa.horizon` | 30 | prediction time: 30 steps, 1.2 km at full speed |
-//! | `dwa.n_v`, `n_omega` | 20, 40 | samples of the window Vr (eq. 11) |
+//! | `dwa.n_v`, `n_omega` | 10, 20 | samples of the window Vr (eq. 11); 0.01 rad/s apart in ω |
 //! | `dwa.alpha` | 0.05 | heading weight α (eq. 15); α, β0 and the distance weight are the classic MATLAB DWA's 0.05 / 0.1 / 0.2 |
 //! | `dwa.beta0` | 0.1 | maximum speed weight β0 (eq. 14) |
 //! | `dwa.eta` | 0.7 | adjustment η (eq. 14): βr = β0·(1 − η) at contact |
@@ -133,8 +133,8 @@ impl Default for DwaParams {
         DwaParams {
             dt: 1.0,
             horizon: 30.0,
-            n_v: 20,
-            n_omega: 40,
+            n_v: 10,
+            n_omega: 20,
             alpha: 0.05,
             beta0: 0.1,
             eta: 0.7,
