@@ -140,6 +140,42 @@ fn check_covered(
     Ok(())
 }
 
+/// When the boundary (sampled by `boundary`) lies inside the grid, the
+/// locating points P1..Pn follow it: consecutive points (cyclically) are the
+/// centres of the same-or-neighbouring cells, each one occupied.
+fn check_locating_chain(m: &ProcessedMap, boundary: &[Point]) -> Result<(), TestCaseError> {
+    let (w, h) = (m.grid.width() as f64, m.grid.height() as f64);
+    let inside = boundary.iter().all(|&p| {
+        let (gx, gy) = m.grid.to_grid(p);
+        gx > 0.0 && gy > 0.0 && gx < w && gy < h
+    });
+    if !inside {
+        return Ok(());
+    }
+    let lp: Vec<Point> = m.polygons[0]
+        .locating_points
+        .iter()
+        .map(|q| q.to_point())
+        .collect();
+    prop_assert!(!lp.is_empty());
+    let r = m.grid.resolution();
+    for k in 0..lp.len() {
+        let (a, b) = (lp[k], lp[(k + 1) % lp.len()]);
+        let cell = m.grid.cell_of(a).unwrap();
+        prop_assert!(m.grid.is_occupied_cell(cell));
+        prop_assert!((m.grid.center(cell) - a).norm() < 1e-9 * r.max(1.0));
+        let cheb = (a.x - b.x).abs().max((a.y - b.y).abs()) / r;
+        prop_assert!(
+            cheb < 1.0 + 1e-9,
+            "locating points {} and {} are {} cells apart",
+            k,
+            k + 1,
+            cheb
+        );
+    }
+    Ok(())
+}
+
 /// Points along segment a–b, endpoints included.
 fn along(a: Point, b: Point, n: usize) -> impl Iterator<Item = Point> {
     (0..=n).map(move |k| a + (b - a) * (k as f64 / n as f64))
@@ -259,6 +295,7 @@ proptest! {
         boundary.extend(along(centre, start, 32));
         let d = nalgebra::Vector2::new(r, r);
         check_covered(&m, centre - d, centre + d, seed, inside, &boundary)?;
+        check_locating_chain(&m, &boundary)?;
     }
 
     #[test]
@@ -283,6 +320,7 @@ proptest! {
         boundary.extend(along(end, start, 32));
         let d = nalgebra::Vector2::new(r, r);
         check_covered(&m, centre - d, centre + d, seed, inside, &boundary)?;
+        check_locating_chain(&m, &boundary)?;
     }
 
     #[test]
@@ -315,6 +353,7 @@ proptest! {
         boundary.extend(along(a + n * rr, b + n * rr, 32));
         let e = nalgebra::Vector2::new(len + rr, len + rr);
         check_covered(&m, a - e, a + e, seed, inside, &boundary)?;
+        check_locating_chain(&m, &boundary)?;
     }
 
     #[test]
@@ -358,6 +397,7 @@ proptest! {
         boundary.extend(arc_points(c2, r2, ang(c2, pb), inner, 128));
         let d = nalgebra::Vector2::new(r1, r1);
         check_covered(&m, c1 - d, c1 + d, seed, inside, &boundary)?;
+        check_locating_chain(&m, &boundary)?;
     }
 
     #[test]
