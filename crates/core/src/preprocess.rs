@@ -49,9 +49,14 @@ pub struct ProcessedPolygon {
     pub from_arc: bool,
     /// The polygon had concave vertices and was filled convex (section 2.3).
     pub was_concave: bool,
-    /// Indices (into the uploaded vertex list) of the concave vertices.
+    /// Indices of the concave vertices (interior angle over 180°): into the
+    /// uploaded vertex list for polygons, into [`Self::locating_points`] for
+    /// arc obstacles.
     pub concave_vertices: Vec<usize>,
-    /// The processed, convex-filled polygon, counter-clockwise.
+    /// The processed, convex-filled polygon, counter-clockwise. For an arc
+    /// obstacle: P1..Pn itself when it is convex, else its convex hull; fewer
+    /// than three points when the boundary enters fewer than three cells
+    /// (empty when it lies wholly outside the grid).
     pub vertices: Vec<Coord>,
     /// Arc obstacles only: the locating points P1..Pn (centres of the marked
     /// boundary cells, in boundary order, section 2.2); empty for polygons.
