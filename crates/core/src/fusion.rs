@@ -10,8 +10,9 @@
 //! * Unknown obstacles arrive only as [`Detection`]s (sensed within the
 //!   sensor range), are remembered in an [`ObstacleMemory`] (gap rule of
 //!   eq. 12 applied) and reach the DWA as world-frame capsules.
-//! * When remembered unknown obstacles block the straight way to the current
-//!   subgoal (or the DWA finds no admissible sample) for longer than
+//! * When a remembered unknown obstacle stands in the straight way to the
+//!   current subgoal and the vehicle gets no closer to the subgoal than it
+//!   has been (or the DWA finds no admissible sample) for longer than
 //!   `replan_after` seconds, [`FusedPlanner::needs_replan`] turns true and
 //!   [`replan`] plans again, on a copy of the map grid with the remembered
 //!   obstacles rasterized in; only then is a new clearance field built.
@@ -51,6 +52,8 @@ pub struct FusedPlanner {
     sub: usize,
     time: f64,
     blocked_for: f64,
+    /// Closest approach to the current subgoal so far.
+    best_dist: f64,
 }
 
 impl FusedPlanner {
@@ -67,6 +70,7 @@ impl FusedPlanner {
             sub: 0,
             time: 0.0,
             blocked_for: 0.0,
+            best_dist: f64::INFINITY,
         };
         p.set_global_path(path, keys);
         p
@@ -86,6 +90,7 @@ impl FusedPlanner {
         self.keys = keys.iter().map(|c| c.to_point()).collect();
         self.sub = 1.min(self.keys.len().saturating_sub(1));
         self.blocked_for = 0.0;
+        self.best_dist = f64::INFINITY;
     }
 
     pub fn kind(&self) -> PlannerKind {
@@ -167,12 +172,19 @@ impl FusedPlanner {
             }
         }
         let pos = pose.position();
+        let before = self.sub;
         if self.kind == PlannerKind::Fusion {
             self.advance_subgoal(pos);
         } else {
             self.sub = self.keys.len() - 1;
         }
+        if self.sub != before {
+            self.best_dist = f64::INFINITY;
+        }
         let target = self.keys[self.sub];
+        let dist = (target - pos).norm();
+        let progressing = dist < self.best_dist;
+        self.best_dist = self.best_dist.min(dist);
         let out = self.dwa.step(
             map,
             &StepInput {
@@ -184,7 +196,9 @@ impl FusedPlanner {
                 kind: self.kind,
             },
         );
-        if out.status == StepStatus::Blocked || self.way_blocked(pos, target) {
+        // blocked: no admissible command, or no progress toward the subgoal
+        // while a remembered unknown obstacle stands in the straight way
+        if out.status == StepStatus::Blocked || (!progressing && self.way_blocked(pos, target)) {
             self.blocked_for += p.dt;
         } else {
             self.blocked_for = 0.0;
