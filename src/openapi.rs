@@ -137,9 +137,10 @@ fn tagged_variant<'a>(doc: &'a mut Value, name: &str, tag: &str) -> Option<&'a m
 /// (`skyplan_core::map::validate`): finite numbers of magnitude at most
 /// `MAX_COORDINATE`, a non-blank name of at most `MAX_NAME_CHARS` characters
 /// without control characters, positive resolution and radius, at least 3
-/// polygon vertices and 1 curve segment, |sweep| ≤ 2π, no unknown fields.
+/// polygon vertices and 1 curve segment, at most `MAX_OBSTACLE_VERTICES` of
+/// either, |sweep| ≤ 2π, no unknown fields.
 fn add_constraints(doc: &mut Value) {
-    use skyplan_core::map::{MAX_COORDINATE, MAX_NAME_CHARS};
+    use skyplan_core::map::{MAX_COORDINATE, MAX_NAME_CHARS, MAX_OBSTACLE_VERTICES};
     let limit = json!(MAX_COORDINATE);
     let neg_limit = json!(-MAX_COORDINATE);
     set(
@@ -181,6 +182,12 @@ fn add_constraints(doc: &mut Value) {
     }
     if let Some(v) = tagged_variant(doc, "Obstacle", "polygon") {
         set(v, &["properties", "vertices"], "minItems", json!(3));
+        set(
+            v,
+            &["properties", "vertices"],
+            "maxItems",
+            json!(MAX_OBSTACLE_VERTICES),
+        );
     }
     if let Some(v) = tagged_variant(doc, "Obstacle", "circle") {
         set(v, &["properties", "radius"], "exclusiveMinimum", json!(0));
@@ -188,6 +195,12 @@ fn add_constraints(doc: &mut Value) {
     }
     if let Some(v) = tagged_variant(doc, "Obstacle", "curve") {
         set(v, &["properties", "segments"], "minItems", json!(1));
+        set(
+            v,
+            &["properties", "segments"],
+            "maxItems",
+            json!(MAX_OBSTACLE_VERTICES),
+        );
     }
     // CurveSegment is externally tagged: exactly one key per segment.
     if let Some(variants) = doc

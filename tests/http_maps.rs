@@ -297,6 +297,63 @@ async fn every_map_validation_error_is_422_with_its_own_type_and_field() {
             "empty_curve",
             "obstacles[0].segments",
         ),
+        (with(&|m| m["name"] = json!("   ")), "invalid_name", "name"),
+        (
+            with(&|m| m["name"] = json!("x".repeat(201))),
+            "invalid_name",
+            "name",
+        ),
+        (
+            with(&|m| m["bounds"]["max"] = json!([1e13, 20.0])),
+            "out_of_range",
+            "bounds.max",
+        ),
+        (
+            with(&|m| {
+                m["obstacles"] =
+                    json!([{"type": "polygon", "vertices": [[1, 1], [5, 1], [5, 5], [1, 1]]}])
+            }),
+            "repeated_vertex",
+            "obstacles[0].vertices[3]",
+        ),
+        (
+            with(&|m| {
+                m["obstacles"] = json!([{"type": "curve", "start": [2, 2],
+                    "segments": [{"line_to": [6, 2]}, {"arc": {"center": [6, 4], "sweep": 7.0}}]}])
+            }),
+            "invalid_sweep",
+            "obstacles[0].segments[1].arc.sweep",
+        ),
+        (
+            with(&|m| {
+                m["obstacles"] = json!([{"type": "curve", "start": [2, 2],
+                    "segments": [{"line_to": [2, 2]}, {"line_to": [6, 6]}]}])
+            }),
+            "degenerate_segment",
+            "obstacles[0].segments[0]",
+        ),
+        (
+            with(&|m| {
+                m["obstacles"] = json!([{"type": "curve", "start": [1, 1],
+                    "segments": [{"line_to": [5, 5]}, {"line_to": [5, 1]}, {"line_to": [1, 5]}]}])
+            }),
+            "self_intersecting",
+            "obstacles[0].segments",
+        ),
+        (
+            with(&|m| {
+                let n = 10_001;
+                let vertices: Vec<[f64; 2]> = (0..n)
+                    .map(|k| {
+                        let a = std::f64::consts::TAU * k as f64 / n as f64;
+                        [10.0 + 5.0 * a.cos(), 10.0 + 5.0 * a.sin()]
+                    })
+                    .collect();
+                m["obstacles"] = json!([{"type": "polygon", "vertices": vertices}]);
+            }),
+            "too_many_vertices",
+            "obstacles[0].vertices",
+        ),
     ];
     for (body, code, field) in cases {
         let p = assert_problem(s.post_json("/maps", &body).await, 422, code).await;
