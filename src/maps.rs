@@ -130,24 +130,46 @@ pub struct ListParams {
     pub cursor: Option<String>,
 }
 
-fn detail_of(
-    record_id: &str,
+/// The borrowing twin of [`MapDetail`] that responses are written with, so
+/// serving a cached map copies nothing (same fields, same order).
+#[derive(Serialize)]
+struct MapDetailOut<'a> {
+    id: &'a str,
+    name: &'a str,
+    created: String,
+    width: usize,
+    height: usize,
+    original: &'a MapSpec,
+    processed: &'a ProcessedMapView,
+}
+
+/// The borrowing twin of [`MapGrid`].
+#[derive(Serialize)]
+struct MapGridOut<'a> {
+    map_id: &'a str,
+    bounds: Bounds,
+    resolution: f64,
+    grid: &'a RleGrid,
+}
+
+fn detail_of<'a>(
+    id: &'a str,
     created_ms: i64,
-    spec: MapSpec,
-    view: &ProcessedMapView,
-) -> MapDetail {
-    MapDetail {
-        id: record_id.to_string(),
-        name: spec.name.clone(),
+    spec: &'a MapSpec,
+    view: &'a ProcessedMapView,
+) -> MapDetailOut<'a> {
+    MapDetailOut {
+        id,
+        name: &spec.name,
         created: rfc3339(created_ms),
         width: view.width,
         height: view.height,
         original: spec,
-        processed: view.clone(),
+        processed: view,
     }
 }
 
-fn with_location(status: StatusCode, detail: MapDetail) -> Response {
+fn with_location(status: StatusCode, detail: MapDetailOut<'_>) -> Response {
     let location = format!("/maps/{}", detail.id);
     let mut res = (status, Json(detail)).into_response();
     if let Ok(v) = HeaderValue::from_str(&location) {
@@ -216,7 +238,8 @@ pub async fn create_map(
 
     if let Some(existing) = state.db.get_map(owner.as_str(), &id).await? {
         let cached = state.load_map(&owner, &id).await?;
-        let detail = detail_of(&id, existing.created_ms, spec, &cached.view());
+        let view = cached.view();
+        let detail = detail_of(&id, existing.created_ms, &spec, &view);
         return Ok(with_location(StatusCode::OK, detail));
     }
 
@@ -243,7 +266,7 @@ pub async fn create_map(
         tracing::info!(map_id = %id, width, height, "map stored");
         Ok(with_location(
             StatusCode::CREATED,
-            detail_of(&id, record.created_ms, spec, &view),
+            detail_of(&id, record.created_ms, &spec, &view),
         ))
     } else {
         // A concurrent identical upload won the race: answer with its record.
@@ -254,7 +277,7 @@ pub async fn create_map(
             .ok_or_else(|| ApiError::Internal("map vanished during upload".into()))?;
         Ok(with_location(
             StatusCode::OK,
-            detail_of(&id, existing.created_ms, spec, &view),
+            detail_of(&id, existing.created_ms, &spec, &view),
         ))
     }
 }
@@ -370,15 +393,11 @@ pub async fn get_map(
     State(state): State<AppState>,
     owner: Owner,
     Path(id): Path<String>,
-) -> Result<Json<MapDetail>, ApiError> {
+) -> Result<Response, ApiError> {
     let (record, cached) = stored_map(&state, &owner, &id).await?;
-    let spec = cached.map.spec.clone();
-    Ok(Json(detail_of(
-        &id,
-        record.created_ms,
-        spec,
-        &cached.view(),
-    )))
+    let view = cached.view();
+    let detail = detail_of(&id, record.created_ms, &cached.map.spec, &view);
+    Ok(Json(detail).into_response())
 }
 
 /// Get a map's occupancy grid.
@@ -402,18 +421,19 @@ pub async fn get_grid(
     State(state): State<AppState>,
     owner: Owner,
     Path(id): Path<String>,
-) -> Result<Json<MapGrid>, ApiError> {
+) -> Result<Response, ApiError> {
     if !is_map_id(&id) {
         return Err(ApiError::MapNotFound { id });
     }
     let cached = state.load_map(&owner, &id).await?;
     let view = cached.view();
-    Ok(Json(MapGrid {
-        map_id: id,
+    let grid = MapGridOut {
+        map_id: &id,
         bounds: view.bounds,
         resolution: view.resolution,
-        grid: view.grid.clone(),
-    }))
+        grid: &view.grid,
+    };
+    Ok(Json(grid).into_response())
 }
 
 /// Delete a map.
@@ -451,6 +471,27 @@ mod tests {
         assert_eq!(a, map_id(&Owner::anonymous(), "{}"));
         assert_ne!(a, map_id(&Owner("k".into()), "{}"));
         assert_ne!(a, map_id(&Owner::anonymous(), "{ }"));
+    }
+
+    #[test]
+    fn borrowing_responses_serialize_exactly_like_the_documented_types() {
+        let grid = skyplan_core::grid::OccupancyGrid::from_fn(3, 2, |i, j| i == j);
+        let map = skyplan_core::preprocess::ProcessedMap::from_grid("g", grid);
+        let view = map.view();
+        let out =
+            serde_json::to_value(detail_of("ab", 1_700_000_000_000, &map.spec, &view)).unwrap();
+        let back: MapDetail = serde_json::from_value(out.clone()).unwrap();
+        assert_eq!(serde_json::to_value(&back).unwrap(), out);
+        assert_eq!(back.created, "2023-11-14T22:13:20.000Z");
+        let out = serde_json::to_value(MapGridOut {
+            map_id: "ab",
+            bounds: view.bounds,
+            resolution: view.resolution,
+            grid: &view.grid,
+        })
+        .unwrap();
+        let back: MapGrid = serde_json::from_value(out.clone()).unwrap();
+        assert_eq!(serde_json::to_value(&back).unwrap(), out);
     }
 
     #[test]
