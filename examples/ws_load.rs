@@ -151,23 +151,66 @@ struct Stats {
     failed_sessions: u64,
 }
 
-/// Start / goal pairs across the free space of the map, one per session.
-fn endpoints(k: usize, bounds: ([f64; 2], [f64; 2])) -> (Pose, [f64; 2]) {
+/// The radical inverse of `i` in base `b` (the Halton sequence).
+fn radical(mut i: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+/// Start / goal candidates for session `k`, attempt `a`: Halton points
+/// (bases 2, 3 for starts; 5, 7 for goals) 2 % in from the map edges.
+/// Points too close to obstacles are refused by the server; the session
+/// then tries the next candidate.
+fn endpoints(k: usize, a: usize, bounds: ([f64; 2], [f64; 2])) -> (Pose, [f64; 2]) {
     let (min, max) = bounds;
-    let (w, h) = (max[0] - min[0], max[1] - min[1]);
-    let f = |t: f64| 0.06 + 0.88 * t;
-    let t = (k as f64 * 0.618_033_988_75).fract();
-    let corners = [
-        (
-            Pose::new(min[0] + w * f(0.0), min[1] + h * f(t), 0.0),
-            [min[0] + w * f(1.0), min[1] + h * f(1.0 - t)],
-        ),
-        (
-            Pose::new(min[0] + w * f(t), min[1] + h * f(0.0), 1.57),
-            [min[0] + w * f(1.0 - t), min[1] + h * f(1.0)],
-        ),
-    ];
-    corners[k % 2]
+    let at = |t: f64, d: usize| min[d] + (max[d] - min[d]) * (0.02 + 0.96 * t);
+    let j = k * 64 + a + 1;
+    (
+        Pose::new(at(radical(j, 2), 0), at(radical(j, 3), 1), 0.0),
+        [at(radical(j, 5), 0), at(radical(j, 7), 1)],
+    )
+}
+
+/// Sends `start` frames until one is answered by `ready` (at most 64
+/// candidates); returns the start pose and `dt`.
+async fn open_session(
+    ws: &mut tokio_tungstenite::WebSocketStream<
+        tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
+    >,
+    map_id: &str,
+    bounds: ([f64; 2], [f64; 2]),
+    k: usize,
+) -> Option<(Pose, f64)> {
+    for a in 0..64 {
+        let (pose, goal) = endpoints(k, a, bounds);
+        let start = json!({"type": "start", "map_id": map_id,
+            "start": {"x": pose.x, "y": pose.y, "theta": pose.theta}, "goal": goal});
+        ws.send(Message::Text(start.to_string().into()))
+            .await
+            .ok()?;
+        loop {
+            match ws.next().await? {
+                Ok(Message::Text(t)) => {
+                    let v: Value = serde_json::from_str(t.as_str()).unwrap_or(Value::Null);
+                    if v["type"] == "ready" {
+                        return Some((pose, v["dt"].as_f64().unwrap_or(1.0)));
+                    }
+                    if a == 63 || std::env::var("WS_LOAD_DEBUG").is_ok() {
+                        eprintln!("ws_load: session {k}: no plannable start/goal: {v}");
+                    }
+                    break; // an error frame: try the next candidate
+                }
+                Ok(_) => continue,
+                Err(_) => return None,
+            }
+        }
+    }
+    None
 }
 
 async fn session(
@@ -175,8 +218,7 @@ async fn session(
     map_id: String,
     bounds: ([f64; 2], [f64; 2]),
     k: usize,
-    measure_from: Instant,
-    end: Instant,
+    all_open: Arc<tokio::sync::Barrier>,
     stats: Arc<Mutex<Stats>>,
 ) {
     let mut req = format!("ws://{}/plan/local", args.addr)
@@ -186,39 +228,24 @@ async fn session(
         req.headers_mut()
             .insert("authorization", format!("Bearer {key}").parse().unwrap());
     }
-    let Ok((mut ws, _)) = tokio_tungstenite::connect_async(req).await else {
-        stats.lock().await.failed_sessions += 1;
-        return;
-    };
-    let (mut pose, goal) = endpoints(k, bounds);
-    let start = json!({"type": "start", "map_id": map_id,
-        "start": {"x": pose.x, "y": pose.y, "theta": pose.theta}, "goal": goal});
-    if ws
-        .send(Message::Text(start.to_string().into()))
-        .await
-        .is_err()
-    {
-        stats.lock().await.failed_sessions += 1;
-        return;
-    }
-    // Wait for ready.
-    let dt = loop {
-        match ws.next().await {
-            Some(Ok(Message::Text(t))) => {
-                let v: Value = serde_json::from_str(t.as_str()).unwrap_or(Value::Null);
-                if v["type"] == "ready" {
-                    break v["dt"].as_f64().unwrap_or(1.0);
-                }
-                stats.lock().await.failed_sessions += 1;
-                return;
-            }
-            Some(Ok(_)) => continue,
-            _ => {
-                stats.lock().await.failed_sessions += 1;
-                return;
-            }
+    let conn = tokio_tungstenite::connect_async_with_config(req, None, true).await;
+    let opened = match conn {
+        Ok((mut ws, _)) => open_session(&mut ws, &map_id, bounds, k)
+            .await
+            .map(|o| (ws, o)),
+        Err(e) => {
+            eprintln!("ws_load: session {k}: cannot connect: {e}");
+            None
         }
     };
+    // Measure only once every session is open and planned, after a 1 s warm-up.
+    all_open.wait().await;
+    let Some((mut ws, (mut pose, dt))) = opened else {
+        stats.lock().await.failed_sessions += 1;
+        return;
+    };
+    let measure_from = Instant::now() + Duration::from_secs(1);
+    let end = measure_from + Duration::from_secs(args.seconds);
     let period = Duration::from_secs_f64(1.0 / args.hz);
     // Spread the sessions' ticks over the period.
     let offset = period.mul_f64((k as f64 * 0.618_033_988_75).fract());
@@ -269,12 +296,15 @@ async fn session(
         );
         pose = unicycle(pose, vel, dt);
         if v["status"] == "arrived" {
-            // Fly back: a new start from here.
-            let (_, g) = endpoints(k + 1, bounds);
-            let restart = json!({"type": "start", "map_id": map_id,
-                "start": {"x": pose.x, "y": pose.y, "theta": pose.theta}, "goal": g});
-            let _ = ws.send(Message::Text(restart.to_string().into())).await;
-            let _ = ws.next().await;
+            // Fly on: a new mission (its planning is not a measured tick).
+            match open_session(&mut ws, &map_id, bounds, k + 7919).await {
+                Some((p, _)) => pose = p,
+                None => {
+                    errors += 1;
+                    break;
+                }
+            }
+            vel = Velocity::default();
             seq = 0;
         }
     }
@@ -305,10 +335,8 @@ fn quantile(sorted: &[u64], q: f64) -> f64 {
 
 async fn run(args: Arc<Args>, map_id: &str, bounds: ([f64; 2], [f64; 2]), n: usize) -> RunResult {
     let stats = Arc::new(Mutex::new(Stats::default()));
-    // Open the sessions (ramp), then measure for `seconds` after a 1 s warm-up.
-    let ramp = Duration::from_millis(2 * n as u64).min(Duration::from_secs(10));
-    let measure_from = Instant::now() + ramp + Duration::from_secs(1);
-    let end = measure_from + Duration::from_secs(args.seconds);
+    // Open the sessions (ramp); they measure together once all are open.
+    let all_open = Arc::new(tokio::sync::Barrier::new(n));
     let mut tasks = Vec::with_capacity(n);
     for k in 0..n {
         tasks.push(tokio::spawn(session(
@@ -316,8 +344,7 @@ async fn run(args: Arc<Args>, map_id: &str, bounds: ([f64; 2], [f64; 2]), n: usi
             map_id.to_string(),
             bounds,
             k,
-            measure_from,
-            end,
+            all_open.clone(),
             stats.clone(),
         )));
         if k % 25 == 24 {

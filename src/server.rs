@@ -191,6 +191,11 @@ pub async fn spawn(config: Config) -> anyhow::Result<(SocketAddr, ServerHandle)>
     );
     let (tx, rx) = oneshot::channel::<()>();
     let task = tokio::spawn(async move {
+        // TCP_NODELAY: WebSocket commands are small writes answered at once;
+        // with Nagle they can wait for a delayed ACK (tens of ms).
+        let listener = axum::serve::ListenerExt::tap_io(listener, |tcp| {
+            let _ = tcp.set_nodelay(true);
+        });
         axum::serve(listener, app)
             .with_graceful_shutdown(async move {
                 let _ = rx.await;

@@ -73,7 +73,7 @@ impl SimulateBody {
     pub fn to_request(&self, step_budget: usize) -> Result<SimRequest, ApiError> {
         let max_steps = match self.max_steps {
             None => step_budget,
-            Some(n) if n == 0 => {
+            Some(0) => {
                 return Err(ApiError::Plan(PlanError::InvalidParameter {
                     field: "max_steps",
                     reason: "must be at least 1".into(),

@@ -110,8 +110,17 @@ async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f6
             _ => {}
         }
     }
+    // The simulator counts replan attempts; the session announces the
+    // successful ones (a failed replan keeps the path, in both). That the
+    // commands stayed identical after them shows both replanned alike.
+    assert!(
+        replans <= sim.replans,
+        "{replans} ready frames for {} replans",
+        sim.replans
+    );
     assert_eq!(
-        replans, sim.replans,
+        replans == 0,
+        sim.replans == 0,
         "the session replanned when the simulator did"
     );
     server.stop().await;

@@ -227,6 +227,16 @@ pub const CLIENT_TYPES: [&str; 4] = ["start", "tick", "replan", "stop"];
 /// f64 range (`non_finite`), a missing or unknown `type`, and frames of a
 /// known type with a bad shape (`invalid_frame`, naming the field).
 pub fn parse_client_frame(text: &str) -> Result<ClientFrame, FrameError> {
+    // Fast path for the frame sent every control period: a well-formed tick
+    // parses in one pass. Anything else (and every error) takes the path
+    // below, which names the offending field.
+    if let Ok(f @ ClientFrame::Tick(_)) = serde_json::from_str::<ClientFrame>(text) {
+        return Ok(f);
+    }
+    parse_client_frame_slow(text)
+}
+
+fn parse_client_frame_slow(text: &str) -> Result<ClientFrame, FrameError> {
     let value: serde_json::Value = match parse_json(text.as_bytes()) {
         Ok(v) => v,
         Err(e) => {
@@ -320,6 +330,14 @@ mod tests {
                "detections":[{"kind":"point","x":1,"y":1},{"kind":"circle","x":0,"y":2,"radius":0.5,"frame":"body"}]}"#,
         )
         .unwrap();
+        assert_eq!(
+            Ok(f.clone()),
+            parse_client_frame_slow(
+                r#"{"type":"tick","seq":3,"pose":{"x":1,"y":2,"theta":0.5},"velocity":{"v":0.1,"omega":0},
+               "detections":[{"kind":"point","x":1,"y":1},{"kind":"circle","x":0,"y":2,"radius":0.5,"frame":"body"}]}"#
+            ),
+            "the fast path parses ticks as the slow one does"
+        );
         let ClientFrame::Tick(t) = f else {
             panic!("{f:?}")
         };
