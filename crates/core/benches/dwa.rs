@@ -30,11 +30,16 @@ fn detections(pose: &Pose) -> Vec<Detection> {
     let mut out = Vec::new();
     for k in 0..25 {
         let a = pose.theta - 0.6 + 1.2 * k as f64 / 24.0;
-        out.push(Detection::point(pose.x + 1.5 * a.cos(), pose.y + 1.5 * a.sin()));
+        out.push(Detection::point(
+            pose.x + 1.5 * a.cos(),
+            pose.y + 1.5 * a.sin(),
+        ));
     }
     let mut s = 0x9e3779b97f4a7c15u64;
     while out.len() < 50 {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let a = (s >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU;
         let r = 0.8 + 2.2 * ((s >> 3) & 0xff) as f64 / 255.0;
         out.push(Detection::point(pose.x + r * a.cos(), pose.y + r * a.sin()));
@@ -81,7 +86,11 @@ fn bench(c: &mut Criterion) {
     });
     // the same through the fused planner: 50 raw detections per tick
     // (transform, memory de-duplication, gap rule) + subgoal logic + step
-    let keys = [Coord::new(0.5, 0.5), Coord::new(22.5, 29.5), Coord::new(49.5, 49.5)];
+    let keys = [
+        Coord::new(0.5, 0.5),
+        Coord::new(22.5, 29.5),
+        Coord::new(49.5, 49.5),
+    ];
     let mut fused = FusedPlanner::new(vehicle, params, &keys, &keys);
     c.bench_function("fused_tick_20x40_3s_50_detections", |b| {
         b.iter(|| black_box(fused.step(&map, pose, velocity, black_box(&dets))))

@@ -226,7 +226,36 @@ impl DwaPlanner {
         if edge <= 0.0 {
             return 0.0;
         }
-        map.clearance.distance_at(Point::new(x, y)).min(edge)
+        Self::field_distance(map, x, y).min(edge)
+    }
+
+    /// [`ClearanceField::distance_at`](crate::clearance::ClearanceField::distance_at)
+    /// for a point known to be inside the map, without its `floor` calls
+    /// (truncation is the same for the non-negative coordinates here).
+    #[inline]
+    fn field_distance(map: &ProcessedMap, x: f64, y: f64) -> f64 {
+        let g = &map.grid;
+        let f = &map.clearance;
+        let r = g.resolution();
+        let o = g.origin();
+        let (gx, gy) = ((x - o.x) / r, (y - o.y) / r);
+        let (w, h) = (g.width(), g.height());
+        let ci = (gx as usize).min(w - 1);
+        let cj = (gy as usize).min(h - 1);
+        if f.dist2_quarter_cells(ci, cj) == 0 {
+            return 0.0;
+        }
+        let i0 = (((gx - 0.5).max(0.0)) as usize).min(w - 1);
+        let j0 = (((gy - 0.5).max(0.0)) as usize).min(h - 1);
+        let mut best = f64::INFINITY;
+        for j in j0..=(j0 + 1).min(h - 1) {
+            for i in i0..=(i0 + 1).min(w - 1) {
+                if let Some(c) = f.nearest_occupied(j * w + i) {
+                    best = best.min(crate::clearance::point_square_distance_cells(gx, gy, c));
+                }
+            }
+        }
+        best * r
     }
 
     /// A lower bound of [`Self::known_clearance`] from one read of the field:
