@@ -32,13 +32,16 @@
 //! ## Performance
 //! [`SearchSpace`] owns preallocated g-score, parent and generation arrays
 //! indexed by state, reused across queries (a generation counter avoids
-//! clearing them), and a binary heap of (f, g, state) with lazy deletion. No
-//! allocation happens per expansion.
+//! clearing them), and a 4-ary heap of (f, g, state) with lazy deletion. No
+//! allocation happens per expansion. For standard A*, a successor whose f is
+//! not above the f of the node being expanded (with a consistent heuristic:
+//! equal f, the common case when heading straight for the goal) is itself a
+//! minimum of the open list; it goes on a small LIFO stack that is expanded
+//! before the heap is consulted, saving heap traffic without changing which
+//! f-level is expanded (the result stays optimal).
 
 use crate::clearance::ClearanceField;
 use crate::grid::{Cell, OccupancyGrid};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 use std::time::Instant;
 
 /// √2, the cost of a diagonal move in cells.
@@ -129,43 +132,103 @@ pub enum SearchError {
     DeadlineExceeded { nodes_expanded: usize },
 }
 
+/// An open-list entry: 16 bytes. `g` is only the tie-breaker (rounded to
+/// f32); exact g-scores live in the state array.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
     f: f64,
-    g: f64,
+    g: f32,
     state: u32,
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
+impl Entry {
+    /// Priority order: smaller f first, ties broken towards larger g (deeper).
+    /// f and g are always finite.
+    #[inline]
+    fn before(&self, other: &Entry) -> bool {
+        self.f < other.f || (self.f == other.f && self.g > other.g)
     }
 }
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
+
+/// A 4-ary min-heap of entries: half the depth of a binary heap, and the four
+/// children of a node are adjacent in memory (one or two cache lines).
+#[derive(Debug, Default)]
+struct QuadHeap {
+    v: Vec<Entry>,
+}
+
+impl QuadHeap {
+    fn clear(&mut self) {
+        self.v.clear();
+    }
+
+    #[inline]
+    fn push(&mut self, e: Entry) {
+        let mut i = self.v.len();
+        self.v.push(e);
+        while i > 0 {
+            let p = (i - 1) / 4;
+            if e.before(&self.v[p]) {
+                self.v[i] = self.v[p];
+                i = p;
+            } else {
+                break;
+            }
+        }
+        self.v[i] = e;
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<Entry> {
+        let last = self.v.pop()?;
+        let n = self.v.len();
+        if n == 0 {
+            return Some(last);
+        }
+        let top = self.v[0];
+        let mut i = 0;
+        loop {
+            let c = 4 * i + 1;
+            if c >= n {
+                break;
+            }
+            let end = (c + 4).min(n);
+            let mut m = c;
+            for k in c + 1..end {
+                if self.v[k].before(&self.v[m]) {
+                    m = k;
+                }
+            }
+            if self.v[m].before(&last) {
+                self.v[i] = self.v[m];
+                i = m;
+            } else {
+                break;
+            }
+        }
+        self.v[i] = last;
+        Some(top)
     }
 }
-impl Ord for Entry {
-    /// Max-heap order: smaller f first, ties broken towards larger g (deeper).
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .f
-            .total_cmp(&self.f)
-            .then_with(|| self.g.total_cmp(&other.g))
-    }
+
+/// Per-state search record, 16 bytes, in one array so that a relaxation
+/// touches one cache line.
+#[derive(Debug, Clone, Copy, Default)]
+struct Node {
+    g: f64,
+    generation: u32,
+    /// Low bits: heading of the parent state (cell mode: the incoming move
+    /// direction); `CLOSED` bit once expanded.
+    info: u8,
 }
 
 /// Reusable search buffers (see the module docs). One per thread or worker.
 #[derive(Debug, Default)]
 pub struct SearchSpace {
-    g: Vec<f64>,
-    generation: Vec<u32>,
-    /// Low bits: heading of the parent state (cell mode: the incoming move
-    /// direction); `CLOSED` bit once expanded.
-    info: Vec<u8>,
-    heap: BinaryHeap<Entry>,
+    nodes: Vec<Node>,
+    heap: QuadHeap,
+    /// Open entries with f ≤ the f being expanded (standard A* only).
+    stack: Vec<Entry>,
     current: u32,
 }
 
@@ -176,19 +239,18 @@ impl SearchSpace {
 
     /// Number of states the buffers currently hold.
     pub fn capacity(&self) -> usize {
-        self.g.len()
+        self.nodes.len()
     }
 
     fn prepare(&mut self, states: usize) {
-        if self.g.len() < states {
-            self.g.resize(states, 0.0);
-            self.generation.resize(states, 0);
-            self.info.resize(states, 0);
+        if self.nodes.len() < states {
+            self.nodes.resize(states, Node::default());
         }
         self.heap.clear();
+        self.stack.clear();
         self.current = self.current.wrapping_add(1);
         if self.current == 0 {
-            self.generation.iter_mut().for_each(|x| *x = 0);
+            self.nodes.iter_mut().for_each(|n| n.generation = 0);
             self.current = 1;
         }
     }
@@ -256,9 +318,11 @@ impl SearchSpace {
         } else {
             start_idx
         };
-        self.g[start_state] = 0.0;
-        self.generation[start_state] = cur;
-        self.info[start_state] = NO_HEADING;
+        self.nodes[start_state] = Node {
+            g: 0.0,
+            generation: cur,
+            info: NO_HEADING,
+        };
         self.heap.push(Entry {
             f: eval(si, sj, 0.0),
             g: 0.0,
@@ -267,12 +331,12 @@ impl SearchSpace {
         let mut expanded = 0usize;
         let wi = w as i64;
         let hi_ = h as i64;
-        while let Some(e) = self.heap.pop() {
+        while let Some(e) = self.stack.pop().or_else(|| self.heap.pop()) {
             let s = e.state as usize;
-            if self.info[s] & CLOSED != 0 {
+            if self.nodes[s].info & CLOSED != 0 {
                 continue;
             }
-            self.info[s] |= CLOSED;
+            self.nodes[s].info |= CLOSED;
             if expanded >= p.max_expansions {
                 return Err(SearchError::BudgetExceeded {
                     nodes_expanded: expanded,
@@ -296,7 +360,7 @@ impl SearchSpace {
             if idx == goal_idx {
                 return Ok(self.reconstruct::<HEADINGS>(grid, s, expanded));
             }
-            let g0 = self.g[s];
+            let g0 = self.nodes[s].g;
             let ci = (idx % w) as i64;
             let cj = (idx / w) as i64;
             for (dir, &(di, dj)) in DIRS.iter().enumerate() {
@@ -310,7 +374,12 @@ impl SearchSpace {
                     continue;
                 }
                 let nidx = (nj * wi + ni) as usize;
-                if !field.exceeds(nidx, d) {
+                // D = 0: usable ⟺ free; the 1-byte occupancy is denser in cache.
+                if if d == 0.0 {
+                    occ[nidx]
+                } else {
+                    !field.exceeds(nidx, d)
+                } {
                     continue;
                 }
                 let diagonal = di != 0 && dj != 0;
@@ -329,20 +398,25 @@ impl SearchSpace {
                     nidx
                 };
                 let ng = g0 + if diagonal { SQRT2 } else { 1.0 };
-                if self.generation[ns] == cur {
-                    if self.info[ns] & CLOSED != 0 || self.g[ns] <= ng {
-                        continue;
-                    }
-                } else {
-                    self.generation[ns] = cur;
+                let node = &mut self.nodes[ns];
+                if node.generation == cur && (node.info & CLOSED != 0 || node.g <= ng) {
+                    continue;
                 }
-                self.g[ns] = ng;
-                self.info[ns] = if HEADINGS { heading } else { dir };
-                self.heap.push(Entry {
-                    f: eval(ni as f64, nj as f64, ng),
+                *node = Node {
                     g: ng,
+                    generation: cur,
+                    info: if HEADINGS { heading } else { dir },
+                };
+                let entry = Entry {
+                    f: eval(ni as f64, nj as f64, ng),
+                    g: ng as f32,
                     state: ns as u32,
-                });
+                };
+                if !improved && entry.f <= e.f {
+                    self.stack.push(entry);
+                } else {
+                    self.heap.push(entry);
+                }
             }
         }
         Err(SearchError::Unreachable {
@@ -363,7 +437,7 @@ impl SearchSpace {
             let (idx, heading) = if HEADINGS {
                 (s / HEADING_SLOTS, (s % HEADING_SLOTS) as u8)
             } else {
-                (s, self.info[s] & !CLOSED)
+                (s, self.nodes[s].info & !CLOSED)
             };
             let (i, j) = ((idx as i64) % w, (idx as i64) / w);
             cells.push(Cell::new(i as u32, j as u32));
@@ -373,7 +447,7 @@ impl SearchSpace {
             let (di, dj) = DIRS[heading as usize];
             let pidx = ((j - dj as i64) * w + (i - di as i64)) as usize;
             s = if HEADINGS {
-                pidx * HEADING_SLOTS + (self.info[s] & !CLOSED) as usize
+                pidx * HEADING_SLOTS + (self.nodes[s].info & !CLOSED) as usize
             } else {
                 pidx
             };
@@ -381,7 +455,7 @@ impl SearchSpace {
         cells.reverse();
         SearchOutcome {
             cells,
-            cost: self.g[goal_state] * grid.resolution(),
+            cost: self.nodes[goal_state].g * grid.resolution(),
             nodes_expanded: expanded,
         }
     }
@@ -525,6 +599,29 @@ mod tests {
                 return dist;
             }
         }
+    }
+
+    #[test]
+    fn quad_heap_pops_in_priority_order() {
+        let mut h = QuadHeap::default();
+        let mut x = 12345u64;
+        let mut all = vec![];
+        for k in 0..1000u32 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let e = Entry {
+                f: ((x >> 40) % 97) as f64,
+                g: (k % 7) as f32,
+                state: k,
+            };
+            all.push(e);
+            h.push(e);
+        }
+        all.sort_by(|a, b| a.f.total_cmp(&b.f).then(b.g.total_cmp(&a.g)));
+        for want in all {
+            let got = h.pop().unwrap();
+            assert_eq!((got.f, got.g), (want.f, want.g));
+        }
+        assert!(h.pop().is_none());
     }
 
     #[test]

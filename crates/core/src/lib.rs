@@ -25,8 +25,8 @@ pub mod plan;
 pub mod preprocess;
 pub mod sim;
 pub mod smooth;
-pub mod window;
 pub mod visibility;
+pub mod window;
 
 pub use nalgebra::{Point2, Vector2};
 
