@@ -536,8 +536,18 @@ impl DwaPlanner {
             }
         }
         let c = self.cands[best];
-        out.command = Velocity::new(c.v, self.omegas[c.j as usize]);
-        self.predict(inp.pose, out.command);
+        let omega = self.omegas[c.j as usize];
+        out.command = Velocity::new(c.v, omega);
+        // the chosen trajectory straight from the tables (no trigonometry)
+        self.traj.clear();
+        let base = c.j as usize * row;
+        for (k, [ax, ay]) in self.disp[base..base + row].iter().enumerate() {
+            self.traj.push(Pose::new(
+                pos.x + c.v * ax,
+                pos.y + c.v * ay,
+                inp.pose.theta + omega * dt * k as f64,
+            ));
+        }
         out
     }
 }
