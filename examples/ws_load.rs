@@ -144,6 +144,19 @@ async fn upload(args: &Args, map: &Value) -> String {
     body["id"].as_str().unwrap_or_default().to_string()
 }
 
+/// The fields of a `command` the client vehicle uses.
+#[derive(serde::Deserialize)]
+struct Reply {
+    #[serde(rename = "type")]
+    kind: String,
+    #[serde(default)]
+    v: f64,
+    #[serde(default)]
+    omega: f64,
+    #[serde(default)]
+    status: String,
+}
+
 #[derive(Default)]
 struct Stats {
     latencies_us: Vec<u64>,
@@ -228,7 +241,16 @@ async fn session(
         req.headers_mut()
             .insert("authorization", format!("Bearer {key}").parse().unwrap());
     }
-    let conn = tokio_tungstenite::connect_async_with_config(req, None, true).await;
+    let conn = tokio_tungstenite::connect_async_with_config(
+        req,
+        // small read buffer: tungstenite zeroes all of it before every read
+        Some(
+            tokio_tungstenite::tungstenite::protocol::WebSocketConfig::default()
+                .read_buffer_size(8 * 1024),
+        ),
+        true,
+    )
+    .await;
     let opened = match conn {
         Ok((mut ws, _)) => open_session(&mut ws, &map_id, bounds, k)
             .await
@@ -258,15 +280,12 @@ async fn session(
     while Instant::now() < end {
         ticker.tick().await;
         seq += 1;
-        let tick = json!({"type": "tick", "seq": seq,
-            "pose": {"x": pose.x, "y": pose.y, "theta": pose.theta},
-            "velocity": {"v": vel.v, "omega": vel.omega}, "detections": []});
+        let tick = format!(
+            r#"{{"type":"tick","seq":{seq},"pose":{{"x":{},"y":{},"theta":{}}},"velocity":{{"v":{},"omega":{}}},"detections":[]}}"#,
+            pose.x, pose.y, pose.theta, vel.v, vel.omega
+        );
         let sent = Instant::now();
-        if ws
-            .send(Message::Text(tick.to_string().into()))
-            .await
-            .is_err()
-        {
+        if ws.send(Message::Text(tick.into())).await.is_err() {
             errors += 1;
             break;
         }
@@ -282,20 +301,21 @@ async fn session(
             break;
         };
         let took = sent.elapsed();
-        let v: Value = serde_json::from_str(t.as_str()).unwrap_or(Value::Null);
-        if v["type"] != "command" {
+        // Only the fields the vehicle needs (the trajectory is skipped).
+        let Ok(v) = serde_json::from_str::<Reply>(t.as_str()) else {
+            errors += 1;
+            continue;
+        };
+        if v.kind != "command" {
             errors += 1;
             continue;
         }
         if sent >= measure_from {
             local.push(took.as_micros() as u64);
         }
-        vel = Velocity::new(
-            v["v"].as_f64().unwrap_or(0.0),
-            v["omega"].as_f64().unwrap_or(0.0),
-        );
+        vel = Velocity::new(v.v, v.omega);
         pose = unicycle(pose, vel, dt);
-        if v["status"] == "arrived" {
+        if v.status == "arrived" {
             // Fly on: a new mission (its planning is not a measured tick).
             match open_session(&mut ws, &map_id, bounds, k + 7919).await {
                 Some((p, _)) => pose = p,

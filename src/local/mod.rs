@@ -42,6 +42,12 @@ pub const CLOSE_TOO_BIG: u16 = 1009;
 /// The server failed.
 pub const CLOSE_INTERNAL: u16 = 1011;
 
+/// Read buffer of a session's socket. The WebSocket layer zeroes its whole
+/// read buffer before every read (128 KiB by default, the largest single
+/// cost of a tick in a profile); ticks are a few hundred bytes, and larger
+/// frames are simply read in several pieces.
+pub const READ_BUFFER_BYTES: usize = 8 * 1024;
+
 /// The routes of this resource (behind access control).
 pub fn routes() -> Router<AppState> {
     Router::new().route("/plan/local", get(upgrade))
@@ -81,6 +87,7 @@ pub async fn upgrade(
     })?;
     let hard = state.config.local.hard_frame_bytes();
     Ok(ws
+        .read_buffer_size(READ_BUFFER_BYTES)
         .max_message_size(hard)
         .max_frame_size(hard)
         .on_upgrade(move |socket| run(socket, state, owner, slot)))
