@@ -96,3 +96,31 @@ fn bad_arguments_exit_2() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+#[test]
+fn simulate_writes_the_flight_picture_with_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("flight.svg");
+    let o = skyplan(&[
+        "simulate",
+        "--map",
+        "examples/paper/map.json",
+        "--start",
+        "0.5,0.5",
+        "--goal",
+        "49.5,49.5",
+        "--unknown",
+        "examples/paper/unknown.json",
+        "--no-trajectory",
+        "--svg",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        svg.matches(r#"class="path""#).count(),
+        2,
+        "global path and flight"
+    );
+    assert!(svg.contains("fused flight") && svg.contains(r#"id="unknown""#));
+}

@@ -3,7 +3,7 @@
 //! optional unknown obstacles, and prints the `SimResult` as JSON — the shape
 //! POST /plan/simulate returns.
 use skyplan_core::dwa::PlannerKind;
-use skyplan_core::map::{Coord, Obstacle};
+use skyplan_core::map::Coord;
 use skyplan_core::params::{DwaParams, VehicleParams};
 use skyplan_core::sim::{simulate, SimError, SimRequest};
 use std::path::PathBuf;
@@ -52,14 +52,60 @@ pub struct SimulateArgs {
     /// Leave the flown trajectory out of the output.
     #[arg(long)]
     pub no_trajectory: bool,
+    /// Also draw the map, the global path with its key nodes, the flight and
+    /// the unknown obstacles as SVG into this file (the picture
+    /// GET /maps/{id}/render.svg draws).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
 }
 
-fn read_unknown(path: &PathBuf) -> Result<Vec<Obstacle>, String> {
-    let shown = path.display();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("unknown obstacles {shown}: cannot read: {e}"))?;
-    serde_json::from_str(&text)
-        .map_err(|e| format!("unknown obstacles {shown}: expected a JSON array of obstacles: {e}"))
+/// The picture of a flown mission: global path and key nodes, then the flight.
+fn flight_picture(
+    map: &skyplan_core::preprocess::ProcessedMap,
+    req: &SimRequest,
+    result: &skyplan_core::sim::SimResult,
+) -> Result<String, String> {
+    use crate::render::{render_svg, Overlays, PathOverlay};
+    let mut paths = vec![];
+    if result.global_path.len() >= 2 {
+        paths.push(PathOverlay {
+            label: format!(
+                "improved A* — length {:.2}",
+                result.global_path_length.unwrap_or(0.0)
+            ),
+            points: result.global_path.clone(),
+            key_nodes: result.key_nodes.clone(),
+            corridor: 0.0,
+            dashed: false,
+        });
+    }
+    let outcome = serde_json::to_value(result.outcome)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
+    let name = match req.planner {
+        PlannerKind::Fusion => "fused flight",
+        PlannerKind::Dwa => "standard DWA flight",
+    };
+    paths.push(PathOverlay {
+        label: format!("{name} — {outcome}, flown {:.2}", result.flown_length),
+        points: result
+            .trajectory
+            .iter()
+            .map(|p| Coord::new(p.x, p.y))
+            .collect(),
+        key_nodes: vec![],
+        corridor: 0.0,
+        dashed: true,
+    });
+    let overlays = Overlays {
+        paths,
+        unknown: req.unknown_obstacles.clone(),
+        start: Some(req.start),
+        goal: Some(req.goal),
+        grid_lines: false,
+    };
+    render_svg(map, &overlays).map_err(|e| e.to_string())
 }
 
 pub fn run(args: SimulateArgs) -> ExitCode {
@@ -67,7 +113,12 @@ pub fn run(args: SimulateArgs) -> ExitCode {
         Ok(m) => m,
         Err(e) => return super::fail(super::EXIT_BAD_INPUT, e),
     };
-    let unknown = match args.unknown.as_ref().map(read_unknown).transpose() {
+    let unknown = match args
+        .unknown
+        .as_deref()
+        .map(super::mapfile::load_obstacles)
+        .transpose()
+    {
         Ok(u) => u.unwrap_or_default(),
         Err(e) => return super::fail(super::EXIT_BAD_INPUT, e),
     };
@@ -94,6 +145,16 @@ pub fn run(args: SimulateArgs) -> ExitCode {
     };
     match simulate(&map, &req) {
         Ok(mut result) => {
+            if let Some(path) = &args.svg {
+                let written = flight_picture(&map, &req, &result)
+                    .and_then(|svg| std::fs::write(path, svg).map_err(|e| e.to_string()));
+                if let Err(e) = written {
+                    return super::fail(
+                        super::EXIT_BAD_INPUT,
+                        format!("--svg {}: {e}", path.display()),
+                    );
+                }
+            }
             if args.no_trajectory {
                 result.trajectory.clear();
             }
