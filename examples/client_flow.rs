@@ -14,12 +14,16 @@ use skyplan_client::{types, Client};
 
 #[tokio::main]
 async fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let base = std::env::args().nth(1).unwrap_or_else(|| "http://127.0.0.1:8080".into());
+    let base = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "http://127.0.0.1:8080".into());
     let api = match std::env::var("SKYPLAN_API_KEY") {
         Ok(key) => {
             let mut headers = skyplan_client::reqwest::header::HeaderMap::new();
             headers.insert("authorization", format!("Bearer {key}").parse()?);
-            let http = skyplan_client::reqwest::Client::builder().default_headers(headers).build()?;
+            let http = skyplan_client::reqwest::Client::builder()
+                .default_headers(headers)
+                .build()?;
             Client::new_with_client(&base, http)
         }
         Err(_) => Client::new(&base),
@@ -62,11 +66,17 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let flight = api.simulate(&body).await?.into_inner();
     println!(
         "  fusion: {:?}, flown {:.2} in {:.0} s of flight, {} replans, computed in {} µs",
-        flight.outcome, flight.flown_length, flight.flight_time, flight.replans, flight.compute_time_us
+        flight.outcome,
+        flight.flown_length,
+        flight.flight_time,
+        flight.replans,
+        flight.compute_time_us
     );
 
     // Errors are typed problem documents.
-    if let Err(skyplan_client::Error::ErrorResponse(p)) = api.get_map("0123456789abcdef0123456789abcdef").await {
+    if let Err(skyplan_client::Error::ErrorResponse(p)) =
+        api.get_map("0123456789abcdef0123456789abcdef").await
+    {
         let p = p.into_inner();
         println!("   error: {} {} ({})", p.status, p.title, p.code);
     }
