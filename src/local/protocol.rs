@@ -140,7 +140,8 @@ pub struct ErrorFrame {
     /// `invalid_frame`, `unknown_type`, `binary_frame`, `frame_too_large`,
     /// `not_started`, `seq_not_increasing`, `invalid_parameter`,
     /// `map_not_found`, planner codes (`out_of_bounds`, `blocked`,
-    /// `too_close`, `unreachable`, …), `overloaded`, `internal`.
+    /// `too_close`, `unreachable`, …), `overloaded`, `internal`, and
+    /// `fatal` (the planner failed; the server then closes with 1011).
     pub code: String,
     /// What went wrong.
     pub message: String,
