@@ -241,3 +241,53 @@ async fn an_obstacle_out_of_sight_is_remembered_until_the_configured_decay() {
     assert!(crosses(&forgot), "{forgot:?}");
     server.stop().await;
 }
+
+async fn counter(server: &Server, name: &str) -> u64 {
+    let text = reqwest::get(server.url("/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("{name} ")))
+        .unwrap_or_else(|| panic!("no {name} in /metrics"))
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+#[tokio::test]
+async fn sessions_take_the_processed_map_from_the_cache() {
+    let server = Server::start(|_| {}).await;
+    let id = server
+        .upload(&circle_map("cached", 20.0, &[(10.0, 10.0, 2.0)]), None)
+        .await;
+    let (hits, misses) = (
+        counter(&server, "skyplan_map_cache_hits_total").await,
+        counter(&server, "skyplan_map_cache_misses_total").await,
+    );
+    for _ in 0..5 {
+        let mut ws = server.connect(None).await.unwrap();
+        let ready = start(
+            &mut ws,
+            &id,
+            Pose::new(2.5, 2.5, 0.0),
+            [17.5, 17.5],
+            json!({}),
+        )
+        .await;
+        assert_eq!(ready["type"], "ready", "{ready}");
+        send(&mut ws, json!({"type": "stop"})).await;
+    }
+    assert_eq!(
+        counter(&server, "skyplan_map_cache_hits_total").await,
+        hits + 5
+    );
+    assert_eq!(
+        counter(&server, "skyplan_map_cache_misses_total").await,
+        misses,
+        "no session rebuilt the map"
+    );
+    server.stop().await;
+}
