@@ -263,7 +263,22 @@ impl Session {
         let pose = t.pose;
         let (cmd, needs_replan) = if inline {
             let flight = self.flight.as_mut().expect("checked above");
-            step(flight, t.pose, t.velocity, &t.detections, seq)
+            // A planner panic must not take the connection down silently:
+            // it ends the session with 1011 (the state may be inconsistent).
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                step(flight, t.pose, t.velocity, &t.detections, seq)
+            }));
+            match r {
+                Ok(v) => v,
+                Err(_) => {
+                    self.flight = None;
+                    return Err(FrameError::new(
+                        "fatal",
+                        "the planner failed; start a new session",
+                        None,
+                    ));
+                }
+            }
         } else {
             // A heavy step (many samples, long horizon) goes to the blocking pool.
             self.blocking(move |f| step(f, t.pose, t.velocity, &t.detections, seq))
