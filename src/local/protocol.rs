@@ -416,4 +416,55 @@ mod tests {
         assert_eq!(v["code"], "not_started");
         assert!(v.get("field").is_none());
     }
+
+    use proptest::prelude::*;
+    use skyplan_core::detection::{DetectionKind, Frame};
+
+    fn finite() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -1e6f64..1e6,
+            Just(0.0),
+            Just(-0.0),
+            Just(f64::MIN_POSITIVE),
+            Just(1e300)
+        ]
+    }
+
+    proptest! {
+        #[test]
+        fn any_text_is_parsed_or_refused_never_a_panic(text in "\\PC{0,200}") {
+            let _ = parse_client_frame(&text);
+        }
+
+        #[test]
+        fn json_like_garbage_is_refused_with_a_code(
+            t in prop_oneof![Just("tick"), Just("start"), Just("stop"), Just("replan"), Just("x")],
+            body in "[{}\\[\\]:,\"a-z0-9.e-]{0,60}"
+        ) {
+            let text = format!(r#"{{"type":"{t}",{body}"#);
+            if let Err(e) = parse_client_frame(&text) {
+                prop_assert!(!e.code.is_empty() && !e.message.is_empty());
+            }
+        }
+
+        #[test]
+        fn a_tick_survives_the_wire_exactly(
+            seq in 0u64..u64::MAX, x in finite(), y in finite(), th in finite(),
+            v in finite(), w in finite(),
+            dets in proptest::collection::vec((finite(), finite(), proptest::option::of(0.001f64..100.0), any::<bool>()), 0..8)
+        ) {
+            let tick = TickFrame {
+                seq,
+                pose: Pose::new(x, y, th),
+                velocity: Velocity::new(v, w),
+                detections: dets.into_iter().map(|(x, y, r, body)| Detection {
+                    kind: if r.is_some() { DetectionKind::Circle } else { DetectionKind::Point },
+                    x, y, radius: r,
+                    frame: if body { Frame::Body } else { Frame::World },
+                }).collect(),
+            };
+            let text = serde_json::to_string(&ClientFrame::Tick(tick.clone())).unwrap();
+            prop_assert_eq!(parse_client_frame(&text), Ok(ClientFrame::Tick(tick)));
+        }
+    }
 }
