@@ -32,7 +32,9 @@
 //! ## Performance
 //! [`SearchSpace`] owns preallocated g-score, parent and generation arrays
 //! indexed by state, reused across queries (a generation counter avoids
-//! clearing them), and a 4-ary heap of (f, g, state) with lazy deletion. No
+//! clearing them), and an open list of (f, g, state) entries with lazy
+//! deletion: for standard A* a bucket queue of small 4-ary heaps (exact
+//! order), for the improved search, whose f is not monotone, one 4-ary heap. No
 //! allocation happens per expansion. For standard A*, a successor whose f is
 //! not above the f of the node being expanded (with a consistent heuristic:
 //! equal f, the common case when heading straight for the goal) is itself a
@@ -211,6 +213,60 @@ impl QuadHeap {
     }
 }
 
+/// Bucket width of [`BucketQueue`] is 1 / `BUCKET_SCALE` cells of f.
+const BUCKET_SCALE: f64 = 8.0;
+
+/// A monotone two-level open list for standard A*: entries are grouped by
+/// ⌊f·8⌋ into buckets, each a small [`QuadHeap`]. Every entry of a lower
+/// bucket has a smaller f, and each bucket is ordered exactly, so entries
+/// pop in the same order as from one heap, but each heap stays small (the
+/// open list of a consistent-heuristic A* spans few f-levels).
+#[derive(Debug, Default)]
+struct BucketQueue {
+    buckets: Vec<QuadHeap>,
+    /// No non-empty bucket lies below `cursor`.
+    cursor: usize,
+    /// Highest bucket used since the last clear.
+    high: usize,
+    len: usize,
+}
+
+impl BucketQueue {
+    fn clear(&mut self) {
+        let top = (self.high + 1).min(self.buckets.len());
+        for b in &mut self.buckets[..top] {
+            b.clear();
+        }
+        self.cursor = 0;
+        self.high = 0;
+        self.len = 0;
+    }
+
+    #[inline]
+    fn push(&mut self, e: Entry) {
+        let b = (e.f * BUCKET_SCALE) as usize;
+        if b >= self.buckets.len() {
+            self.buckets.resize_with(b + 1024, QuadHeap::default);
+        }
+        self.buckets[b].push(e);
+        self.cursor = self.cursor.min(b);
+        self.high = self.high.max(b);
+        self.len += 1;
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<Entry> {
+        if self.len == 0 {
+            return None;
+        }
+        while self.buckets[self.cursor].v.is_empty() {
+            self.cursor += 1;
+        }
+        self.len -= 1;
+        self.buckets[self.cursor].pop()
+    }
+}
+
 /// Per-state search record, 16 bytes, in one array so that a relaxation
 /// touches one cache line.
 #[derive(Debug, Clone, Copy, Default)]
@@ -227,6 +283,7 @@ struct Node {
 pub struct SearchSpace {
     nodes: Vec<Node>,
     heap: QuadHeap,
+    buckets: BucketQueue,
     /// Open entries with f ≤ the f being expanded (standard A* only).
     stack: Vec<Entry>,
     current: u32,
@@ -247,6 +304,7 @@ impl SearchSpace {
             self.nodes.resize(states, Node::default());
         }
         self.heap.clear();
+        self.buckets.clear();
         self.stack.clear();
         self.current = self.current.wrapping_add(1);
         if self.current == 0 {
@@ -323,15 +381,26 @@ impl SearchSpace {
             generation: cur,
             info: NO_HEADING,
         };
-        self.heap.push(Entry {
+        let first = Entry {
             f: eval(si, sj, 0.0),
             g: 0.0,
             state: start_state as u32,
-        });
+        };
+        if improved {
+            self.heap.push(first);
+        } else {
+            self.buckets.push(first);
+        }
         let mut expanded = 0usize;
         let wi = w as i64;
         let hi_ = h as i64;
-        while let Some(e) = self.stack.pop().or_else(|| self.heap.pop()) {
+        while let Some(e) = self.stack.pop().or_else(|| {
+            if improved {
+                self.heap.pop()
+            } else {
+                self.buckets.pop()
+            }
+        }) {
             let s = e.state as usize;
             if self.nodes[s].info & CLOSED != 0 {
                 continue;
@@ -412,10 +481,12 @@ impl SearchSpace {
                     g: ng as f32,
                     state: ns as u32,
                 };
-                if !improved && entry.f <= e.f {
+                if improved {
+                    self.heap.push(entry);
+                } else if entry.f <= e.f {
                     self.stack.push(entry);
                 } else {
-                    self.heap.push(entry);
+                    self.buckets.push(entry);
                 }
             }
         }
@@ -622,6 +693,32 @@ mod tests {
             assert_eq!((got.f, got.g), (want.f, want.g));
         }
         assert!(h.pop().is_none());
+    }
+
+    #[test]
+    fn bucket_queue_pops_in_priority_order() {
+        let mut q = BucketQueue::default();
+        for round in 0..2 {
+            let mut x = 99u64 + round;
+            let mut all = vec![];
+            for k in 0..3000u32 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+                let e = Entry {
+                    f: ((x >> 33) % 100_000) as f64 / 997.0,
+                    g: (k % 5) as f32,
+                    state: k,
+                };
+                all.push(e);
+                q.push(e);
+            }
+            all.sort_by(|a, b| a.f.total_cmp(&b.f).then(b.g.total_cmp(&a.g)));
+            for want in all {
+                let got = q.pop().unwrap();
+                assert_eq!((got.f, got.g), (want.f, want.g));
+            }
+            assert!(q.pop().is_none());
+            q.clear();
+        }
     }
 
     #[test]

@@ -179,10 +179,21 @@ pub fn plan(map: &ProcessedMap, req: &PlanRequest) -> Result<Plan, PlanError> {
         static PLANNER: std::cell::RefCell<Planner> = std::cell::RefCell::new(Planner::new());
     }
     PLANNER.with(|p| match p.try_borrow_mut() {
-        Ok(mut planner) => planner.plan(map, req),
+        Ok(mut planner) => {
+            let out = planner.plan(map, req);
+            // Keep at most RETAINED_STATES states (16 B each) between queries.
+            if planner.space.capacity() > RETAINED_STATES {
+                planner.space = SearchSpace::new();
+            }
+            out
+        }
         Err(_) => Planner::new().plan(map, req),
     })
 }
+
+/// Search states a thread keeps allocated between [`plan`] calls (16 B each:
+/// 256 MiB). Larger searches allocate for the query and release afterwards.
+pub const RETAINED_STATES: usize = 1 << 24;
 
 /// Obstacle coefficient K (eq. 1) for a start–goal pair: the occupied cells N
 /// in the inclusive start–goal cell box divided by the box area
