@@ -169,10 +169,48 @@ fn invalid(field: String, reason: impl Into<String>) -> SimError {
     }
 }
 
+/// Most boundary samples the unknown obstacles of one simulation may make.
+pub const MAX_UNKNOWN_SAMPLES: usize = 2_000_000;
+
+/// The part of segment `a`–`b` inside the box `lo`..`hi` (Liang–Barsky), if any.
+fn clip_segment(a: Point, b: Point, lo: Point, hi: Point) -> Option<(Point, Point)> {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-d.x, a.x - lo.x),
+        (d.x, hi.x - a.x),
+        (-d.y, a.y - lo.y),
+        (d.y, hi.y - a.y),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1).then(|| (a + d * t0, a + d * t1))
+}
+
 /// Validates the unknown obstacles and turns them into exact shapes; a curve
 /// becomes a polygon with arcs sampled every ≤ 1° (well under the DWA's
-/// resolution).
-fn shapes(obstacles: &[Obstacle], spacing: f64) -> Result<Vec<Shape>, SimError> {
+/// resolution). Boundary samples (what the simulated sensor reports) are
+/// taken only where the vehicle can sense them — inside `lo`..`hi`, the map
+/// grown by the sensor range — so an obstacle reaching far outside the map
+/// costs no more than its part near it.
+fn shapes(
+    obstacles: &[Obstacle],
+    spacing: f64,
+    lo: Point,
+    hi: Point,
+) -> Result<Vec<Shape>, SimError> {
+    let mut total_samples = 0usize;
     let mut out = Vec::with_capacity(obstacles.len());
     for (k, o) in obstacles.iter().enumerate() {
         let f = |name: &str| format!("unknown_obstacles[{k}].{name}");
@@ -249,7 +287,21 @@ fn shapes(obstacles: &[Obstacle], spacing: f64) -> Result<Vec<Shape>, SimError> 
         let mut samples = Vec::new();
         for i in 0..vertices.len() {
             let (a, b) = (vertices[i], vertices[(i + 1) % vertices.len()]);
-            let n = ((b - a).norm() / spacing).ceil().max(1.0) as usize;
+            let Some((a, b)) = clip_segment(a, b, lo, hi) else {
+                continue;
+            };
+            let n = ((b - a).norm() / spacing).ceil().max(1.0);
+            total_samples = total_samples.saturating_add(n as usize);
+            if !(n.is_finite() && total_samples <= MAX_UNKNOWN_SAMPLES) {
+                return Err(invalid(
+                    "unknown_obstacles".into(),
+                    format!(
+                        "the unknown obstacles' boundaries near the map need more than \
+                         {MAX_UNKNOWN_SAMPLES} sensor samples; use fewer or simpler obstacles"
+                    ),
+                ));
+            }
+            let n = n as usize;
             for s in 0..n {
                 samples.push(a + (b - a) * (s as f64 / n as f64));
             }
@@ -403,7 +455,10 @@ pub fn simulate_until(
     } else {
         params.sensor_range / 50.0
     };
-    let unknown = shapes(&req.unknown_obstacles, spacing)?;
+    let margin = params.sensor_range + vehicle.radius;
+    let lo = Point::new(b.min.x() - margin, b.min.y() - margin);
+    let hi = Point::new(b.max.x() + margin, b.max.y() + margin);
+    let unknown = shapes(&req.unknown_obstacles, spacing, lo, hi)?;
     let (start, goal) = (req.start.to_point(), req.goal.to_point());
     let unknown_at = |p: Point| {
         unknown

@@ -155,3 +155,55 @@ fn sim_request_json_fills_defaults_and_rejects_unknown_fields() {
 fn req_tol() -> f64 {
     skyplan_core::params::DwaParams::default().goal_tolerance
 }
+
+/// Found by schemathesis: an unknown obstacle reaching 1e12 km beyond the map
+/// used to be sampled along its whole boundary (trillions of sensor samples,
+/// a hung worker). Only the part the vehicle can sense is sampled now.
+#[test]
+fn unknown_obstacles_far_beyond_the_map_cost_only_their_part_near_it() {
+    let map = open_map();
+    let (w, h) = (map.spec.bounds.max.x(), map.spec.bounds.max.y());
+    // A thin bar crossing the whole map from -1e12 to +1e12, away from start and goal.
+    let bar = Obstacle::Polygon {
+        vertices: vec![
+            Coord::new(-1e12, h / 2.0),
+            Coord::new(1e12, h / 2.0),
+            Coord::new(1e12, h / 2.0 + 0.5),
+            Coord::new(-1e12, h / 2.0 + 0.5),
+        ],
+    };
+    let req = SimRequest {
+        unknown_obstacles: vec![bar],
+        max_steps: Some(5),
+        ..SimRequest::new(
+            Coord::new(1.5, 1.5),
+            Coord::new(w - 1.5, 1.5),
+            PlannerKind::Fusion,
+        )
+    };
+    let r = simulate(&map, &req).expect("a bounded simulation");
+    assert_eq!(r.steps, 5);
+
+    // A disc of radius 1e12 drawn as a full arc contains the whole map: the
+    // start is inside it, which is an input error, reported at once.
+    let huge = Obstacle::Curve {
+        start: Coord::new(-1e12, 0.0),
+        segments: vec![skyplan_core::map::CurveSegment::Arc {
+            center: Coord::new(0.0, 0.0),
+            sweep: -std::f64::consts::TAU,
+        }],
+    };
+    let req = SimRequest {
+        unknown_obstacles: vec![huge],
+        max_steps: Some(1),
+        ..SimRequest::new(
+            Coord::new(1.5, 1.5),
+            Coord::new(w - 1.5, 1.5),
+            PlannerKind::Fusion,
+        )
+    };
+    assert!(matches!(
+        simulate(&map, &req),
+        Err(SimError::InvalidInput { .. })
+    ));
+}
