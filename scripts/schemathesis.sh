@@ -18,9 +18,15 @@ for _ in $(seq 1 100); do
   "$exe" healthcheck --url "http://127.0.0.1:$port/healthz" 2>/dev/null && break
   sleep 0.1
 done
-# Seed one real map so that operations taking a map id reach the planners.
-curl -sf -o /dev/null -X POST -H 'Content-Type: application/json' \
-  --data-binary @examples/paper/map.json "http://127.0.0.1:$port/maps" || true
+# Seed real maps so that operations taking a map id reach the planners: the
+# spec's own POST /maps example (the "demo" map, whose id the other examples
+# use) and the paper scenario.
+python3 -c 'import json; d=json.load(open("openapi/openapi.json")); print(json.dumps(d["paths"]["/maps"]["post"]["requestBody"]["content"]["application/json"]["example"]))' \
+  > "$work/demo.json"
+for body in "$work/demo.json" examples/paper/map.json; do
+  curl -sf -o /dev/null -X POST -H 'Content-Type: application/json' \
+    --data-binary @"$body" "http://127.0.0.1:$port/maps"
+done
 
 "$bin/schemathesis" --no-color run openapi/openapi.json \
   --url "http://127.0.0.1:$port" \

@@ -66,7 +66,7 @@ fn rfc3339(ms: i64) -> String {
 pub struct MapDetail {
     /// The map id (32 hex digits).
     #[schema(
-        example = "3f2a9c0d5e6b7a8f9e0d1c2b3a4f5e6d",
+        example = "df01b61e1a264236aa7752ef45fa8590",
         pattern = "^[0-9a-f]{32}$"
     )]
     pub id: String,

@@ -36,13 +36,22 @@ const MAX_UNKNOWN: usize = 100;
 #[serde(deny_unknown_fields)]
 pub struct RenderQuery {
     /// Start `x,y` (map units).
-    #[param(example = "0.5,0.5")]
+    #[param(
+        example = "0.5,0.5",
+        pattern = r"^\s*-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?\s*,\s*-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?\s*$"
+    )]
     pub start: Option<String>,
     /// Goal `x,y` (map units).
-    #[param(example = "49.5,49.5")]
+    #[param(
+        example = "19.5,19.5",
+        pattern = r"^\s*-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?\s*,\s*-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?\s*$"
+    )]
     pub goal: Option<String>,
     /// Global plans to draw, comma-separated: `standard`, `improved` or both.
-    #[param(example = "standard,improved")]
+    #[param(
+        example = "standard,improved",
+        pattern = "^((standard|improved)(,(standard|improved))*)?$"
+    )]
     pub plan: Option<String>,
     /// Safety distance D for the plans (default 0.8).
     #[param(minimum = 0.0)]
@@ -52,11 +61,11 @@ pub struct RenderQuery {
     /// Shade the safety corridor (width 2·D) around each plan (default false).
     pub corridor: Option<bool>,
     /// Fly a simulated mission and draw it: `fusion` or `dwa`.
-    #[param(example = "fusion")]
+    #[param(example = "fusion", pattern = "^(fusion|dwa)?$")]
     pub simulate: Option<String>,
     /// Unknown obstacles for the flight: a JSON array in the map's obstacle
     /// format (at most 100), URL-encoded.
-    #[param(example = r#"[{"type":"circle","center":[24,24],"radius":1}]"#)]
+    #[param(example = r#"[{"type":"circle","center":[10.5,11.5],"radius":0.6}]"#)]
     pub unknown: Option<String>,
     /// Draw lines between cells (default false; only when cells are ≥ 4 px).
     pub grid_lines: Option<bool>,

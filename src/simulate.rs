@@ -28,11 +28,11 @@ pub fn routes() -> Router<AppState> {
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({
-    "map_id": "3f2a9c0d5e6b7a8f9e0d1c2b3a4f5e6d",
-    "start": [2.5, 2.5],
-    "goal": [45.5, 45.5],
+    "map_id": "df01b61e1a264236aa7752ef45fa8590",
+    "start": [0.5, 0.5],
+    "goal": [19.5, 19.5],
     "planner": "fusion",
-    "unknown_obstacles": [{"type": "circle", "center": [24.0, 24.0], "radius": 0.8}]
+    "unknown_obstacles": [{"type": "circle", "center": [10.5, 11.5], "radius": 0.6}]
 }))]
 pub struct SimulateBody {
     /// The stored map to fly on.

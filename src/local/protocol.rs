@@ -19,9 +19,9 @@ use utoipa::ToSchema;
 #[serde(deny_unknown_fields)]
 #[schema(example = json!({
     "type": "start",
-    "map_id": "3f2a9c0d5e6b7a8f9e0d1c2b3a4f5e6d",
-    "start": {"x": 2.5, "y": 2.5, "theta": 0.0},
-    "goal": [45.5, 45.5]
+    "map_id": "df01b61e1a264236aa7752ef45fa8590",
+    "start": {"x": 0.5, "y": 0.5, "theta": 0.0},
+    "goal": [19.5, 19.5]
 }))]
 pub struct StartFrame {
     /// The stored map (as returned by `POST /maps`) to fly on.
