@@ -649,7 +649,10 @@ mod tests {
 
     #[test]
     fn occupied_cells_are_merged_into_row_runs() {
-        let m = ProcessedMap::from_grid("t", OccupancyGrid::from_fn(10, 2, |i, _| i >= 2 && i < 7));
+        let m = ProcessedMap::from_grid(
+            "t",
+            OccupancyGrid::from_fn(10, 2, |i, _| (2..7).contains(&i)),
+        );
         let svg = render_svg(&m, &Overlays::default()).unwrap();
         let occ = svg
             .split(r#"<g id="occupied""#)

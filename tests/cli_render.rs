@@ -124,3 +124,26 @@ fn simulate_writes_the_flight_picture_with_svg() {
     );
     assert!(svg.contains("fused flight") && svg.contains(r#"id="unknown""#));
 }
+
+#[test]
+fn plan_writes_the_plan_picture_with_svg_and_still_prints_the_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("plan.svg");
+    let o = skyplan(&[
+        "plan",
+        "--map",
+        "examples/paper/map.json",
+        "--start",
+        "0.5,0.5",
+        "--goal",
+        "49.5,49.5",
+        "--svg",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(plan["algorithm"], "improved");
+    let svg = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(svg.matches(r#"class="path""#).count(), 1);
+    assert!(svg.contains("improved A*") && svg.contains(r#"stroke-opacity="0.15""#));
+}

@@ -1,7 +1,7 @@
 //! `skyplan plan`: plans a global path (standard or improved A*, section 3)
 //! and prints the `Plan` as JSON — the shape the HTTP API returns.
 use skyplan_core::map::Coord;
-use skyplan_core::plan::{plan, Algorithm, PlanError, PlanRequest};
+use skyplan_core::plan::{plan, Algorithm, PlanRequest};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -44,6 +44,36 @@ pub struct PlanArgs {
     /// Search budget in expanded nodes.
     #[arg(long)]
     pub max_expansions: Option<usize>,
+    /// Also draw the map with the plan (key nodes, safety corridor) as SVG
+    /// into this file (the picture GET /maps/{id}/render.svg draws).
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+}
+
+/// The picture of a plan: the path with its key nodes and safety corridor.
+fn plan_picture(
+    map: &skyplan_core::preprocess::ProcessedMap,
+    req: &PlanRequest,
+    p: &skyplan_core::plan::Plan,
+) -> Result<String, String> {
+    use crate::render::{render_svg, Overlays, PathOverlay};
+    let name = match p.algorithm {
+        Algorithm::Standard => "standard A*",
+        Algorithm::Improved => "improved A*",
+    };
+    let overlays = Overlays {
+        paths: vec![PathOverlay {
+            label: format!("{name} — length {:.2}, {} turns", p.length, p.turns),
+            points: p.path.clone(),
+            key_nodes: p.key_nodes.clone(),
+            corridor: req.safety_distance,
+            dashed: false,
+        }],
+        start: Some(req.start),
+        goal: Some(req.goal),
+        ..Default::default()
+    };
+    render_svg(map, &overlays).map_err(|e| e.to_string())
 }
 
 pub fn run(args: PlanArgs) -> ExitCode {
@@ -69,15 +99,19 @@ pub fn run(args: PlanArgs) -> ExitCode {
         req.max_expansions = n;
     }
     match plan(&map, &req) {
-        Ok(p) => super::print_json(&p),
-        Err(e) => {
-            let code = match e {
-                PlanError::Unreachable { .. }
-                | PlanError::BudgetExceeded { .. }
-                | PlanError::DeadlineExceeded { .. } => super::EXIT_NO_PATH,
-                _ => super::EXIT_BAD_INPUT,
-            };
-            super::fail(code, format!("no plan: {e}"))
+        Ok(p) => {
+            if let Some(path) = &args.svg {
+                let written = plan_picture(&map, &req, &p)
+                    .and_then(|svg| std::fs::write(path, svg).map_err(|e| e.to_string()));
+                if let Err(e) = written {
+                    return super::fail(
+                        super::EXIT_BAD_INPUT,
+                        format!("--svg {}: {e}", path.display()),
+                    );
+                }
+            }
+            super::print_json(&p)
         }
+        Err(e) => super::fail(super::plan_exit_code(&e), format!("no plan: {e}")),
     }
 }

@@ -282,7 +282,7 @@ impl SearchSpace {
                 });
             }
             expanded += 1;
-            if expanded % DEADLINE_STRIDE == 0 {
+            if expanded.is_multiple_of(DEADLINE_STRIDE) {
                 if let Some(dl) = p.deadline {
                     if Instant::now() > dl {
                         return Err(SearchError::DeadlineExceeded {

@@ -101,7 +101,7 @@ pub fn first_self_intersection(poly: &[Point]) -> Option<(usize, usize)> {
             };
             if hit {
                 let pair = (k.min(l), k.max(l));
-                if best.map_or(true, |p| pair < p) {
+                if best.is_none_or(|p| pair < p) {
                     best = Some(pair);
                 }
             }

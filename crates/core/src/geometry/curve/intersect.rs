@@ -49,7 +49,7 @@ pub fn first_intersection(pieces: &[Piece]) -> Option<(usize, usize)> {
             }
             if pieces_meet(&pieces[k], &pieces[l], &shared, eps) {
                 let pair = (k.min(l), k.max(l));
-                if best.map_or(true, |p| pair < p) {
+                if best.is_none_or(|p| pair < p) {
                     best = Some(pair);
                 }
             }
