@@ -11,12 +11,11 @@ WORKDIR /src
 #    only the dependencies. This layer is reused until Cargo.toml/Cargo.lock change.
 COPY Cargo.toml Cargo.lock ./
 COPY crates/core/Cargo.toml crates/core/Cargo.toml
-RUN mkdir -p src crates/core/src crates/core/benches \
- && echo 'fn main() {}' > src/main.rs \
- && touch src/lib.rs crates/core/src/lib.rs \
- && for b in astar preprocess dwa; do echo 'fn main() {}' > "crates/core/benches/$b.rs"; done \
+COPY crates/client/Cargo.toml crates/client/Cargo.toml
+COPY docker/stub-workspace.sh /usr/local/bin/stub-workspace
+RUN sh /usr/local/bin/stub-workspace \
  && cargo build --release --locked --bin skyplan \
- && rm -rf src crates/core/src
+ && rm -rf src crates/core/src crates/core/benches crates/client/src crates/client/build.rs
 
 # 2. The source itself.
 COPY . .
