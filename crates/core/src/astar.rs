@@ -472,16 +472,6 @@ mod tests {
     use crate::clearance::point_square_distance_cells;
     use proptest::prelude::*;
 
-    fn random_grid(w: usize, h: usize, seed: u64, density: f64) -> OccupancyGrid {
-        let mut s = seed;
-        OccupancyGrid::from_fn(w, h, |_, _| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) < density
-        })
-    }
-
     /// Brute force: distance from segment (cell units) to the closed unit square of cell (a, b),
     /// by dense parametric minimisation refined with the vertex rule's independent formula.
     fn seg_square_brute(ax: f64, ay: f64, bx: f64, by: f64, a: u32, b: u32) -> f64 {
@@ -611,7 +601,7 @@ mod tests {
             seed in any::<u64>(), density in 0.0f64..0.5, d in 0.0f64..3.0, a in 3u32..6, b in 3u32..6, dir in 0u8..4
         ) {
             let dir = [1u8, 3, 5, 7][dir as usize];
-            let g = random_grid(9, 9, seed, density);
+            let g = OccupancyGrid::pseudo_random(9, 9, seed, density);
             let f = ClearanceField::new(&g);
             let (di, dj) = DIRS[dir as usize];
             let from = Cell::new(a, b);
@@ -637,7 +627,7 @@ mod tests {
             d in prop_oneof![Just(0.0), 0.0f64..1.6],
             sx in 0u32..12, sy in 0u32..12, gx in 0u32..12, gy in 0u32..12
         ) {
-            let g = random_grid(w, h, seed, density);
+            let g = OccupancyGrid::pseudo_random(w, h, seed, density);
             let f = ClearanceField::new(&g);
             let s = Cell::new(sx % w as u32, sy % h as u32);
             let t = Cell::new(gx % w as u32, gy % h as u32);

@@ -329,11 +329,7 @@ mod tests {
         fn clearance_matches_brute_force_on_small_maps(
             w in 1usize..14, h in 1usize..14, seed in any::<u64>(), density in 0.0f64..0.5
         ) {
-            let mut s = seed;
-            let g = OccupancyGrid::from_fn(w, h, |_, _| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f64 / (1u64 << 31) as f64) < density
-            });
+            let g = OccupancyGrid::pseudo_random(w, h, seed, density);
             let f = ClearanceField::new(&g);
             for j in 0..h {
                 for i in 0..w {

@@ -58,6 +58,19 @@ impl OccupancyGrid {
         g
     }
 
+    /// A reproducible pseudo-random grid at resolution 1: each cell is
+    /// occupied with probability `density`, drawn from a 64-bit LCG seeded
+    /// with `seed` (row by row). For tests, property tests and benchmarks.
+    pub fn pseudo_random(width: usize, height: usize, seed: u64, density: f64) -> Self {
+        let mut s = seed;
+        OccupancyGrid::from_fn(width, height, |_, _| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 33) as f64 / (1u64 << 31) as f64) < density
+        })
+    }
+
     pub fn width(&self) -> usize {
         self.width
     }

@@ -263,16 +263,6 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn random_grid(w: usize, h: usize, seed: u64, density: f64) -> OccupancyGrid {
-        let mut s = seed;
-        OccupancyGrid::from_fn(w, h, |_, _| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) < density
-        })
-    }
-
     fn brute(g: &OccupancyGrid, a: (f64, f64), b: (f64, f64)) -> f64 {
         let mut best = f64::INFINITY;
         for j in 0..g.height() as i64 {
@@ -342,7 +332,7 @@ mod tests {
             ax in 0.0f64..1.0, ay in 0.0f64..1.0, bx in 0.0f64..1.0, by in 0.0f64..1.0,
             d in 0.0f64..4.0
         ) {
-            let g = random_grid(w, h, seed, density);
+            let g = OccupancyGrid::pseudo_random(w, h, seed, density);
             let f = ClearanceField::new(&g);
             let a = (ax * w as f64, ay * h as f64);
             let b = (bx * w as f64, by * h as f64);
@@ -361,7 +351,7 @@ mod tests {
         fn grid_move_clearance_is_exact(
             seed in any::<u64>(), density in 0.0f64..0.3, i in 1u32..8, j in 1u32..8, dir in 0u8..8
         ) {
-            let g = random_grid(10, 10, seed, density);
+            let g = OccupancyGrid::pseudo_random(10, 10, seed, density);
             let f = ClearanceField::new(&g);
             let (di, dj) = crate::astar::DIRS[dir as usize];
             let a = (i as f64 + 0.5, j as f64 + 0.5);
@@ -377,7 +367,7 @@ mod tests {
 
         #[test]
         fn clearance_scales_with_resolution(seed in any::<u64>(), ax in 0.0f64..1.0, by in 0.0f64..1.0) {
-            let base = random_grid(20, 20, seed, 0.1);
+            let base = OccupancyGrid::pseudo_random(20, 20, seed, 0.1);
             let mut g = OccupancyGrid::new(20, 20, Point::new(-3.0, 7.0), 0.25);
             for j in 0..20 { for i in 0..20 { if base.is_occupied(i as i64, j as i64) { g.set(i, j, true); } } }
             let f = ClearanceField::new(&g);

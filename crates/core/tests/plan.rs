@@ -11,16 +11,6 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f64::consts::{FRAC_PI_4, PI, SQRT_2};
 
-fn random_grid(w: usize, h: usize, seed: u64, density: f64) -> OccupancyGrid {
-    let mut s = seed;
-    OccupancyGrid::from_fn(w, h, |_, _| {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 33) as f64 / (1u64 << 31) as f64) < density
-    })
-}
-
 /// Brute-force distance from segment a–b (grid units, r = 1) to every occupied square.
 fn brute_clearance(g: &OccupancyGrid, a: [f64; 2], b: [f64; 2]) -> f64 {
     let mut best = f64::INFINITY;
@@ -155,7 +145,7 @@ proptest! {
         s in (0u32..18, 0u32..18), t in (0u32..18, 0u32..18),
         offset in prop_oneof![Just((0.0, 0.0)), (-0.49f64..0.49, -0.49f64..0.49)],
     ) {
-        let g = random_grid(w, h, seed, density);
+        let g = OccupancyGrid::pseudo_random(w, h, seed, density);
         let map = ProcessedMap::from_grid("t", g.clone());
         let s = (s.0 % w as u32, s.1 % h as u32);
         let t = (t.0 % w as u32, t.1 % h as u32);
@@ -179,7 +169,7 @@ proptest! {
         d in prop_oneof![Just(0.0), Just(0.8), 0.0f64..2.0],
         s in (0u32..14, 0u32..14), t in (0u32..14, 0u32..14),
     ) {
-        let g = random_grid(w, h, seed, density);
+        let g = OccupancyGrid::pseudo_random(w, h, seed, density);
         let map = ProcessedMap::from_grid("t", g.clone());
         let s = (s.0 % w as u32, s.1 % h as u32);
         let t = (t.0 % w as u32, t.1 % h as u32);
@@ -204,7 +194,7 @@ proptest! {
         w in 2usize..24, h in 2usize..24, seed in any::<u64>(), density in 0.0f64..0.35,
         s in (0u32..24, 0u32..24), t in (0u32..24, 0u32..24),
     ) {
-        let g = random_grid(w, h, seed, density);
+        let g = OccupancyGrid::pseudo_random(w, h, seed, density);
         let map = ProcessedMap::from_grid("t", g);
         let s = (s.0 % w as u32, s.1 % h as u32);
         let t = (t.0 % w as u32, t.1 % h as u32);
