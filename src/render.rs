@@ -11,9 +11,9 @@
 
 use skyplan_core::dwa::PlannerKind;
 use skyplan_core::map::{Coord, CurveSegment, Obstacle};
-use skyplan_core::plan::{plan, Algorithm, PlanError, PlanRequest};
+use skyplan_core::plan::{plan, Algorithm, Plan, PlanError, PlanRequest};
 use skyplan_core::preprocess::ProcessedMap;
-use skyplan_core::sim::{simulate_until, SimError, SimRequest};
+use skyplan_core::sim::{simulate_until, Outcome, SimError, SimRequest, SimResult};
 use std::fmt::Write;
 use std::time::{Duration, Instant};
 
@@ -124,6 +124,50 @@ fn algorithm_label(a: Algorithm) -> &'static str {
     }
 }
 
+/// The overlay of a global plan: its path, labelled with algorithm, length
+/// and turns, with its key nodes when `key_nodes`, and a safety corridor of
+/// half-width `corridor` (0: none).
+pub fn plan_overlay(p: &Plan, key_nodes: bool, corridor: f64) -> PathOverlay {
+    PathOverlay {
+        label: format!(
+            "{} — length {:.2}, {} turns",
+            algorithm_label(p.algorithm),
+            p.length,
+            p.turns
+        ),
+        points: p.path.clone(),
+        key_nodes: if key_nodes {
+            p.key_nodes.clone()
+        } else {
+            vec![]
+        },
+        corridor,
+        dashed: false,
+    }
+}
+
+/// The overlay of a flown mission: the trajectory, dashed, labelled with the
+/// planner, the outcome and the flown length.
+pub fn flight_overlay(r: &SimResult) -> PathOverlay {
+    let name = match r.planner {
+        PlannerKind::Fusion => "fused flight",
+        PlannerKind::Dwa => "standard DWA flight",
+    };
+    let outcome = match r.outcome {
+        Outcome::Arrived => "arrived",
+        Outcome::Blocked => "blocked",
+        Outcome::Collision => "collision",
+        Outcome::StepLimit => "step limit",
+    };
+    PathOverlay {
+        label: format!("{name} — {outcome}, flown {:.2}", r.flown_length),
+        points: r.trajectory.iter().map(|p| Coord::new(p.x, p.y)).collect(),
+        key_nodes: vec![],
+        corridor: 0.0,
+        dashed: true,
+    }
+}
+
 /// Plans and flies `mission` on `map` and returns the overlays to draw:
 /// one path per algorithm, then the flight (dashed), with the unknown
 /// obstacles. Labels carry no timings, so pictures stay deterministic.
@@ -143,47 +187,19 @@ pub fn mission_overlays(
         req.max_expansions = mission.max_expansions;
         req.deadline = Some(Instant::now() + mission.plan_budget);
         let p = plan(map, &req)?;
-        ov.paths.push(PathOverlay {
-            label: format!(
-                "{} — length {:.2}, {} turns",
-                algorithm_label(*a),
-                p.length,
-                p.turns
-            ),
-            key_nodes: if mission.key_nodes {
-                p.key_nodes.clone()
-            } else {
-                vec![]
-            },
-            points: p.path,
-            corridor: if mission.corridor {
-                mission.safety_distance
-            } else {
-                0.0
-            },
-            dashed: false,
-        });
+        let corridor = if mission.corridor {
+            mission.safety_distance
+        } else {
+            0.0
+        };
+        ov.paths.push(plan_overlay(&p, mission.key_nodes, corridor));
     }
     if let Some(kind) = mission.flight {
         let mut req = SimRequest::new(mission.start, mission.goal, kind);
         req.unknown_obstacles = mission.unknown.clone();
         req.max_steps = Some(mission.max_steps);
         let r = simulate_until(map, &req, Some(Instant::now() + mission.flight_budget))?;
-        let name = match kind {
-            PlannerKind::Fusion => "fused flight",
-            PlannerKind::Dwa => "standard DWA flight",
-        };
-        let outcome = serde_json::to_value(r.outcome)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default();
-        ov.paths.push(PathOverlay {
-            label: format!("{name} — {outcome}, flown {:.2}", r.flown_length),
-            points: r.trajectory.iter().map(|p| Coord::new(p.x, p.y)).collect(),
-            key_nodes: vec![],
-            corridor: 0.0,
-            dashed: true,
-        });
+        ov.paths.push(flight_overlay(&r));
     }
     Ok(ov)
 }

@@ -56,19 +56,9 @@ fn plan_picture(
     req: &PlanRequest,
     p: &skyplan_core::plan::Plan,
 ) -> Result<String, String> {
-    use crate::render::{render_svg, Overlays, PathOverlay};
-    let name = match p.algorithm {
-        Algorithm::Standard => "standard A*",
-        Algorithm::Improved => "improved A*",
-    };
+    use crate::render::{plan_overlay, render_svg, Overlays};
     let overlays = Overlays {
-        paths: vec![PathOverlay {
-            label: format!("{name} — length {:.2}, {} turns", p.length, p.turns),
-            points: p.path.clone(),
-            key_nodes: p.key_nodes.clone(),
-            corridor: req.safety_distance,
-            dashed: false,
-        }],
+        paths: vec![plan_overlay(p, true, req.safety_distance)],
         start: Some(req.start),
         goal: Some(req.goal),
         ..Default::default()

@@ -65,7 +65,7 @@ fn flight_picture(
     req: &SimRequest,
     result: &skyplan_core::sim::SimResult,
 ) -> Result<String, String> {
-    use crate::render::{render_svg, Overlays, PathOverlay};
+    use crate::render::{flight_overlay, render_svg, Overlays, PathOverlay};
     let mut paths = vec![];
     if result.global_path.len() >= 2 {
         paths.push(PathOverlay {
@@ -79,25 +79,7 @@ fn flight_picture(
             dashed: false,
         });
     }
-    let outcome = serde_json::to_value(result.outcome)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default();
-    let name = match req.planner {
-        PlannerKind::Fusion => "fused flight",
-        PlannerKind::Dwa => "standard DWA flight",
-    };
-    paths.push(PathOverlay {
-        label: format!("{name} — {outcome}, flown {:.2}", result.flown_length),
-        points: result
-            .trajectory
-            .iter()
-            .map(|p| Coord::new(p.x, p.y))
-            .collect(),
-        key_nodes: vec![],
-        corridor: 0.0,
-        dashed: true,
-    });
+    paths.push(flight_overlay(result));
     let overlays = Overlays {
         paths,
         unknown: req.unknown_obstacles.clone(),

@@ -72,16 +72,7 @@ impl Zero for Cost {
     }
 }
 
-const DIRS: [(i32, i32); 8] = [
-    (1, 0),
-    (1, 1),
-    (0, 1),
-    (-1, 1),
-    (-1, 0),
-    (-1, -1),
-    (0, -1),
-    (1, -1),
-];
+use skyplan_core::astar::DIRS;
 
 /// The same grid model through `pathfinding::astar` (no allocation in the
 /// successor function: a fixed array, filtered).
