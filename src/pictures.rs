@@ -20,7 +20,6 @@ use serde::Deserialize;
 use skyplan_core::dwa::PlannerKind;
 use skyplan_core::map::{Coord, Obstacle};
 use skyplan_core::plan::Algorithm;
-use skyplan_core::sim::SimError;
 use utoipa::IntoParams;
 
 pub fn routes() -> Router<AppState> {
@@ -209,6 +208,7 @@ pub async fn render(
         _ => None,
     };
     let budget = state.config.plan_budget() * 2 + state.config.local.simulate_budget();
+    let flight_budget_ms = state.config.local.simulate_budget_ms;
     let svg = state
         .jobs
         .run(
@@ -218,10 +218,8 @@ pub async fn render(
                 let m = &map.map;
                 let mut ov = match &mission {
                     Some(mission) => mission_overlays(m, mission).map_err(|e| match e {
-                        MissionError::Plan(p) | MissionError::Flight(SimError::Plan(p)) => {
-                            ApiError::Plan(p)
-                        }
-                        MissionError::Flight(other) => ApiError::Overloaded(other.to_string()),
+                        MissionError::Plan(p) => ApiError::Plan(p),
+                        MissionError::Flight(f) => crate::simulate::sim_error(f, flight_budget_ms),
                     })?,
                     None => Overlays::default(),
                 };

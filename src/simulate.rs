@@ -109,7 +109,9 @@ impl SimulateBody {
     }
 }
 
-fn sim_error(e: SimError, budget_ms: u64) -> ApiError {
+/// The problem for a simulator error (shared with the flight overlay of
+/// GET /maps/{id}/render.svg).
+pub(crate) fn sim_error(e: SimError, budget_ms: u64) -> ApiError {
     match e {
         SimError::Plan(p) => ApiError::Plan(p),
         SimError::DeadlineExceeded { steps } => ApiError::Overloaded(format!(

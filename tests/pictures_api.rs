@@ -92,3 +92,18 @@ async fn unknown_map_and_blocked_start_are_problems() {
         .await;
     assert_problem(res, 422, "blocked").await;
 }
+
+/// Found by schemathesis: a flight whose start is outside the map was a 503
+/// "busy"; it is an input error.
+#[tokio::test]
+async fn a_flight_from_outside_the_map_is_a_client_error_not_a_busy_server() {
+    let s = TestServer::start(|_| {}).await;
+    let id = s.upload(&small_map(), None).await;
+    let res = s
+        .get(&format!(
+            "/maps/{id}/render.svg?simulate=fusion&start=-5,0.5&goal=19.5,19.5"
+        ))
+        .await;
+    let body = assert_problem(res, 422, "invalid_body").await;
+    assert_eq!(body["field"], "start", "{body}");
+}
