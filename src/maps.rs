@@ -252,7 +252,7 @@ pub async fn create_map(
         spec: normalized,
         width: width as i64,
         height: height as i64,
-        created_ms: chrono::Utc::now().timestamp_millis(),
+        created_ms: upload_time_ms(),
     };
     let inserted = state.db.insert_map(&record).await?;
     let cached = Arc::new(crate::cache::CachedMap::new(
@@ -458,6 +458,21 @@ pub async fn delete_map(
     state.forget_map(&id).await;
     tracing::info!(map_id = %id, "map deleted");
     Ok(StatusCode::NO_CONTENT)
+}
+
+/// The upload time in ms since the epoch, strictly increasing within the
+/// process, so that "newest first" is the upload order even for uploads in
+/// the same millisecond.
+fn upload_time_ms() -> i64 {
+    use std::sync::atomic::{AtomicI64, Ordering};
+    static LAST: AtomicI64 = AtomicI64::new(i64::MIN);
+    let now = chrono::Utc::now().timestamp_millis();
+    let prev = LAST
+        .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |last| {
+            Some(now.max(last + 1))
+        })
+        .unwrap_or(now);
+    now.max(prev + 1)
 }
 
 #[cfg(test)]
