@@ -72,7 +72,7 @@ impl Zero for Cost {
     }
 }
 
-use skyplan_core::astar::DIRS;
+use skyplan_core::moves::DIRS;
 
 /// The same grid model through `pathfinding::astar` (no allocation in the
 /// successor function: a fixed array, filtered).

@@ -32,38 +32,24 @@
 //! ## Performance
 //! [`SearchSpace`] owns preallocated g-score, parent and generation arrays
 //! indexed by state, reused across queries (a generation counter avoids
-//! clearing them), and an open list of (f, g, state) entries with lazy
-//! deletion: for standard A* a bucket queue of small 4-ary heaps (exact
-//! order), for the improved search, whose f is not monotone, one 4-ary heap. No
-//! allocation happens per expansion. For standard A*, a successor whose f is
-//! not above the f of the node being expanded (with a consistent heuristic:
-//! equal f, the common case when heading straight for the goal) is itself a
-//! minimum of the open list; it goes on a small LIFO stack that is expanded
-//! before the heap is consulted, saving heap traffic without changing which
-//! f-level is expanded (the result stays optimal).
+//! clearing them), and an open list with lazy deletion: for standard A*,
+//! whose f never decreases, a radix heap over the exact f64 keys; for the
+//! improved search, whose f is not monotone, a 4-ary heap. The legal moves
+//! out of a cell at D = 0 come from one precomputed byte per cell
+//! ([`OccupancyGrid::moves`]), so an expansion visits only the set bits, with
+//! no bounds or corner tests. No allocation happens per expansion.
 
 use crate::clearance::ClearanceField;
 use crate::grid::{Cell, OccupancyGrid};
-use open::{BucketQueue, Entry, QuadHeap};
+use crate::moves::is_diagonal;
+pub use crate::moves::{heading_steps, DIRS};
+use open::{Entry, QuadHeap, RadixHeap};
 use std::time::Instant;
 
 mod open;
 
 /// √2, the cost of a diagonal move in cells.
 pub const SQRT2: f64 = std::f64::consts::SQRT_2;
-
-/// The 8 move directions, counter-clockwise from +x: heading `d` points at
-/// angle `d·π/4`.
-pub const DIRS: [(i32, i32); 8] = [
-    (1, 0),
-    (1, 1),
-    (0, 1),
-    (-1, 1),
-    (-1, 0),
-    (-1, -1),
-    (0, -1),
-    (1, -1),
-];
 
 /// Marker for "no heading" (the start state) and "no parent".
 const NO_HEADING: u8 = 8;
@@ -72,13 +58,6 @@ const HEADING_SLOTS: usize = 9;
 const CLOSED: u8 = 0x80;
 /// How often (in expansions) the deadline is checked.
 const DEADLINE_STRIDE: usize = 4096;
-
-/// Number of 45° steps between headings `a` and `b`, in 0..=4.
-#[inline]
-pub fn heading_steps(a: u8, b: u8) -> u8 {
-    let d = (a as i32 - b as i32).rem_euclid(8) as u8;
-    d.min(8 - d)
-}
 
 /// Octile distance in cells between cells `a` and `b`: the exact shortest
 /// 8-connected distance on an empty grid.
@@ -153,9 +132,7 @@ struct Node {
 pub struct SearchSpace {
     nodes: Vec<Node>,
     heap: QuadHeap,
-    buckets: BucketQueue,
-    /// Open entries with f ≤ the f being expanded (standard A* only).
-    stack: Vec<Entry>,
+    radix: RadixHeap,
     current: u32,
 }
 
@@ -174,8 +151,7 @@ impl SearchSpace {
             self.nodes.resize(states, Node::default());
         }
         self.heap.clear();
-        self.buckets.clear();
-        self.stack.clear();
+        self.radix.clear();
         self.current = self.current.wrapping_add(1);
         if self.current == 0 {
             self.nodes.iter_mut().for_each(|n| n.generation = 0);
@@ -190,24 +166,27 @@ impl SearchSpace {
         field: &ClearanceField,
         p: &SearchParams,
     ) -> Result<SearchOutcome, SearchError> {
-        match p.max_turn_steps {
-            Some(s) if s < 4 => self.run::<true>(grid, field, p, s),
-            _ => self.run::<false>(grid, field, p, 4),
+        let improved = matches!(p.weighting, Weighting::Improved { .. });
+        match (p.max_turn_steps, improved) {
+            (Some(s), false) if s < 4 => self.run::<true, false>(grid, field, p, s),
+            (Some(s), true) if s < 4 => self.run::<true, true>(grid, field, p, s),
+            (_, false) => self.run::<false, false>(grid, field, p, 4),
+            (_, true) => self.run::<false, true>(grid, field, p, 4),
         }
     }
 
-    fn run<const HEADINGS: bool>(
+    fn run<const HEADINGS: bool, const IMPROVED: bool>(
         &mut self,
         grid: &OccupancyGrid,
         field: &ClearanceField,
         p: &SearchParams,
         max_steps: u8,
     ) -> Result<SearchOutcome, SearchError> {
-        let (w, h) = (grid.width(), grid.height());
+        let w = grid.width();
         let slots = if HEADINGS { HEADING_SLOTS } else { 1 };
-        self.prepare(w * h * slots);
+        self.prepare(w * grid.height() * slots);
         let cur = self.current;
-        let occ = grid.cells();
+        let moves = grid.moves();
         let d = p.safety_distance;
         let r = grid.resolution();
         // Corners k ≥ 1 beside a diagonal that lie within D (√2·k·r ≤ D).
@@ -215,26 +194,35 @@ impl SearchSpace {
         while SQRT2 * (kmax + 1) as f64 * r <= d {
             kmax += 1;
         }
+        // Index offset of each move; moves[] never lets one leave the grid.
+        let offsets: [isize; 8] = DIRS.map(|(di, dj)| di as isize + dj as isize * w as isize);
+        // Per incoming heading, the directions within the turn limit.
+        let mut turn_masks = [0xFFu8; HEADING_SLOTS];
+        if HEADINGS {
+            for (h, m) in turn_masks.iter_mut().enumerate().take(8) {
+                *m = (0..8u8)
+                    .filter(|&dir| heading_steps(h as u8, dir) <= max_steps)
+                    .fold(0, |m, dir| m | 1 << dir);
+            }
+        }
         let goal_idx = grid.index(p.goal.i as usize, p.goal.j as usize);
         let start_idx = grid.index(p.start.i as usize, p.start.j as usize);
-        let (gi, gj) = (p.goal.i as f64, p.goal.j as f64);
-        let (si, sj) = (p.start.i as f64, p.start.j as f64);
-        let d_sg = ((gi - si).powi(2) + (gj - sj).powi(2)).sqrt();
-        let (inv_dsg, hw, improved) = match p.weighting {
-            Weighting::Standard => (0.0, 1.0, false),
-            Weighting::Improved { heuristic_weight } => (
-                if d_sg > 0.0 { 1.0 / d_sg } else { 0.0 },
-                heuristic_weight,
-                true,
-            ),
+        let (gi, gj) = (p.goal.i as i64, p.goal.j as i64);
+        let d_sg =
+            (((gi - p.start.i as i64).pow(2) + (gj - p.start.j as i64).pow(2)) as f64).sqrt();
+        let (inv_dsg, hw) = match p.weighting {
+            Weighting::Standard => (0.0, 1.0),
+            Weighting::Improved { heuristic_weight } => {
+                (if d_sg > 0.0 { 1.0 / d_sg } else { 0.0 }, heuristic_weight)
+            }
         };
-        let eval = |i: f64, j: f64, g: f64| -> f64 {
-            let di = (i - gi).abs();
-            let dj = (j - gj).abs();
+        let eval = |i: i64, j: i64, g: f64| -> f64 {
+            let di = (i - gi).unsigned_abs();
+            let dj = (j - gj).unsigned_abs();
             let (lo, hi) = if di < dj { (di, dj) } else { (dj, di) };
-            let hval = (hi - lo) + SQRT2 * lo;
-            if improved {
-                let a = (di * di + dj * dj).sqrt() * inv_dsg;
+            let hval = (hi - lo) as f64 + SQRT2 * lo as f64;
+            if IMPROVED {
+                let a = ((di * di + dj * dj) as f64).sqrt() * inv_dsg;
                 a * g + hw * hval
             } else {
                 g + hval
@@ -251,31 +239,31 @@ impl SearchSpace {
             generation: cur,
             info: NO_HEADING,
         };
-        let first = Entry {
-            f: eval(si, sj, 0.0),
-            g: 0.0,
-            state: start_state as u32,
-        };
-        if improved {
-            self.heap.push(first);
+        let f0 = eval(p.start.i as i64, p.start.j as i64, 0.0);
+        if IMPROVED {
+            self.heap.push(Entry {
+                f: f0,
+                g: 0.0,
+                state: start_state as u32,
+            });
         } else {
-            self.buckets.push(first);
+            self.radix.push(f0, start_state as u32);
         }
         let mut expanded = 0usize;
-        let wi = w as i64;
-        let hi_ = h as i64;
-        while let Some(e) = self.stack.pop().or_else(|| {
-            if improved {
-                self.heap.pop()
+        loop {
+            let popped = if IMPROVED {
+                self.heap.pop().map(|e| e.state)
             } else {
-                self.buckets.pop()
-            }
-        }) {
-            let s = e.state as usize;
-            if self.nodes[s].info & CLOSED != 0 {
+                self.radix.pop()
+            };
+            let Some(s) = popped else { break };
+            let s = s as usize;
+            let node = &mut self.nodes[s];
+            if node.info & CLOSED != 0 {
                 continue;
             }
-            self.nodes[s].info |= CLOSED;
+            node.info |= CLOSED;
+            let g0 = node.g;
             if expanded >= p.max_expansions {
                 return Err(SearchError::BudgetExceeded {
                     nodes_expanded: expanded,
@@ -299,40 +287,27 @@ impl SearchSpace {
             if idx == goal_idx {
                 return Ok(self.reconstruct::<HEADINGS>(grid, s, expanded));
             }
-            let g0 = self.nodes[s].g;
-            let ci = (idx % w) as i64;
-            let cj = (idx / w) as i64;
-            for (dir, &(di, dj)) in DIRS.iter().enumerate() {
-                let dir = dir as u8;
-                if HEADINGS && heading != NO_HEADING && heading_steps(heading, dir) > max_steps {
-                    continue;
-                }
-                let ni = ci + di as i64;
-                let nj = cj + dj as i64;
-                if ni < 0 || nj < 0 || ni >= wi || nj >= hi_ {
-                    continue;
-                }
-                let nidx = (nj * wi + ni) as usize;
-                // D = 0: usable ⟺ free; the 1-byte occupancy is denser in cache.
-                if if d == 0.0 {
-                    occ[nidx]
-                } else {
-                    !field.exceeds(nidx, d)
-                } {
-                    continue;
-                }
-                let diagonal = di != 0 && dj != 0;
-                if diagonal {
-                    // k = 0: no corner cutting.
-                    if occ[(cj * wi + ni) as usize] || occ[(nj * wi + ci) as usize] {
+            let (ci, cj) = ((idx % w) as i64, (idx / w) as i64);
+            let mut todo = moves[idx];
+            if HEADINGS {
+                todo &= turn_masks[heading as usize];
+            }
+            while todo != 0 {
+                let dir = todo.trailing_zeros() as usize;
+                todo &= todo - 1;
+                let nidx = idx.wrapping_add_signed(offsets[dir]);
+                let diagonal = is_diagonal(dir);
+                if d > 0.0 {
+                    if !field.exceeds(nidx, d) {
                         continue;
                     }
-                    if kmax > 0 && !diagonal_corners_clear(grid, ci, cj, di, dj, kmax) {
+                    let (di, dj) = DIRS[dir];
+                    if diagonal && kmax > 0 && !diagonal_corners_clear(grid, ci, cj, di, dj, kmax) {
                         continue;
                     }
                 }
                 let ns = if HEADINGS {
-                    nidx * HEADING_SLOTS + dir as usize
+                    nidx * HEADING_SLOTS + dir
                 } else {
                     nidx
                 };
@@ -344,19 +319,18 @@ impl SearchSpace {
                 *node = Node {
                     g: ng,
                     generation: cur,
-                    info: if HEADINGS { heading } else { dir },
+                    info: if HEADINGS { heading } else { dir as u8 },
                 };
-                let entry = Entry {
-                    f: eval(ni as f64, nj as f64, ng),
-                    g: ng as f32,
-                    state: ns as u32,
-                };
-                if improved {
-                    self.heap.push(entry);
-                } else if entry.f <= e.f {
-                    self.stack.push(entry);
+                let (di, dj) = DIRS[dir];
+                let f = eval(ci + di as i64, cj + dj as i64, ng);
+                if IMPROVED {
+                    self.heap.push(Entry {
+                        f,
+                        g: ng as f32,
+                        state: ns as u32,
+                    });
                 } else {
-                    self.buckets.push(entry);
+                    self.radix.push(f, ns as u32);
                 }
             }
         }

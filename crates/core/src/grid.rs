@@ -4,6 +4,7 @@
 //! its centre is the search node of the planners.
 
 use crate::Point;
+use std::sync::OnceLock;
 
 /// A cell address: `i` is the column (x), `j` the row (y).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -19,7 +20,7 @@ impl Cell {
 }
 
 /// A rectangular occupancy grid.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct OccupancyGrid {
     width: usize,
     height: usize,
@@ -28,7 +29,25 @@ pub struct OccupancyGrid {
     resolution: u64,
     occupied: Vec<bool>,
     count: usize,
+    /// [`crate::moves::move_masks`], built on first use and dropped by [`Self::set`].
+    moves: OnceLock<Box<[u8]>>,
 }
+
+impl PartialEq for OccupancyGrid {
+    fn eq(&self, o: &Self) -> bool {
+        // `moves` is derived from the other fields.
+        (
+            self.width,
+            self.height,
+            self.origin_x,
+            self.origin_y,
+            self.resolution,
+        ) == (o.width, o.height, o.origin_x, o.origin_y, o.resolution)
+            && self.occupied == o.occupied
+    }
+}
+
+impl Eq for OccupancyGrid {}
 
 impl OccupancyGrid {
     /// An all-free grid of `width × height` cells with lower-left corner `origin`
@@ -42,6 +61,7 @@ impl OccupancyGrid {
             resolution: resolution.to_bits(),
             occupied: vec![false; width * height],
             count: 0,
+            moves: OnceLock::new(),
         }
     }
 
@@ -93,6 +113,14 @@ impl OccupancyGrid {
     pub fn occupied_count(&self) -> usize {
         self.count
     }
+    /// The legal moves out of every cell at safety distance 0, one bit per
+    /// direction of [`crate::moves::DIRS`] ([`crate::moves::move_masks`]).
+    /// Built on the first call after a change (O(cells)), then shared.
+    pub fn moves(&self) -> &[u8] {
+        self.moves
+            .get_or_init(|| crate::moves::move_masks(self).into_boxed_slice())
+    }
+
     /// Row-major occupancy, index `j·width + i`.
     pub fn cells(&self) -> &[bool] {
         &self.occupied
@@ -123,6 +151,7 @@ impl OccupancyGrid {
         let k = self.index(i, j);
         if self.occupied[k] != value {
             self.occupied[k] = value;
+            self.moves.take();
             if value {
                 self.count += 1;
             } else {

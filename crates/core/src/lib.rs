@@ -19,6 +19,7 @@ pub mod fusion;
 pub mod geometry;
 pub mod grid;
 pub mod map;
+pub mod moves;
 pub mod movingai;
 pub mod params;
 pub mod plan;

@@ -228,7 +228,7 @@ pub fn grid_move_clearance(
     from: crate::grid::Cell,
     dir: u8,
 ) -> f64 {
-    let (di, dj) = crate::astar::DIRS[dir as usize];
+    let (di, dj) = crate::moves::DIRS[dir as usize];
     let (ci, cj) = (from.i as i64, from.j as i64);
     let (ni, nj) = (ci + di as i64, cj + dj as i64);
     let r = grid.resolution();
@@ -353,7 +353,7 @@ mod tests {
         ) {
             let g = OccupancyGrid::pseudo_random(10, 10, seed, density);
             let f = ClearanceField::new(&g);
-            let (di, dj) = crate::astar::DIRS[dir as usize];
+            let (di, dj) = crate::moves::DIRS[dir as usize];
             let a = (i as f64 + 0.5, j as f64 + 0.5);
             let b = (a.0 + di as f64, a.1 + dj as f64);
             let truth = brute(&g, a, b);

@@ -9,7 +9,7 @@ use skyplan_core::preprocess::ProcessedMap;
 use skyplan_core::visibility::segment_square_distance;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
-use std::f64::consts::{FRAC_PI_4, PI, SQRT_2};
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI, SQRT_2};
 
 /// Brute-force distance from segment a–b (grid units, r = 1) to every occupied square.
 fn brute_clearance(g: &OccupancyGrid, a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -386,9 +386,26 @@ fn standard_with_an_explicit_turn_limit_respects_it() {
     assert!(p.max_turn_angle <= FRAC_PI_4 + 1e-9, "{}", p.max_turn_angle);
     r.max_turn_angle = None;
     let q = plan(&open_map(), &r).unwrap();
-    assert!(
-        q.max_turn_angle > FRAC_PI_4 + 1e-9,
-        "the unconstrained path turns sharply at the gap"
+    assert!(p.length >= q.length - 1e-9);
+}
+
+#[test]
+fn turn_limit_rules_out_a_corridor_that_needs_a_right_angle() {
+    // The only way from (0, 0) to (6, 6): up the one-cell column 0, then
+    // along the one-cell row 6, a 90° turn no diagonal can soften.
+    let g = OccupancyGrid::from_fn(8, 8, |i, j| !(i == 0 && j <= 6 || j == 6 && i <= 6));
+    let map = ProcessedMap::from_grid("corridor", g);
+    let mut r = PlanRequest::new(
+        Coord::new(0.5, 0.5),
+        Coord::new(6.5, 6.5),
+        Algorithm::Standard,
     );
-    assert!(p.length >= q.length);
+    r.safety_distance = 0.0;
+    r.smoothing = false;
+    r.max_turn_angle = None;
+    let free = plan(&map, &r).unwrap();
+    assert!((free.max_turn_angle - FRAC_PI_2).abs() < 1e-9);
+    assert!((free.length - 12.0).abs() < 1e-9);
+    r.max_turn_angle = Some(FRAC_PI_4);
+    assert!(matches!(plan(&map, &r), Err(PlanError::Unreachable { .. })));
 }

@@ -1,6 +1,7 @@
-//! Open lists of the grid search: a 4-ary heap, and for standard A* a
-//! monotone bucket queue of small 4-ary heaps. Both pop in exact priority
-//! order (smaller f, then larger g).
+//! Open lists of the grid search: a 4-ary heap (smaller f, then larger g),
+//! for the improved search, whose f is not monotone; and for standard A*,
+//! whose f never decreases along the expansions, a monotone radix heap over
+//! the exact f64 keys (smaller f first; among equal f, the last pushed).
 
 /// An open-list entry: 16 bytes. `g` is only the tie-breaker (rounded to
 /// f32); exact g-scores live in the state array.
@@ -81,57 +82,106 @@ impl QuadHeap {
     }
 }
 
-/// Bucket width of [`BucketQueue`] is 1 / `BUCKET_SCALE` cells of f.
-const BUCKET_SCALE: f64 = 8.0;
-
-/// A monotone two-level open list for standard A*: entries are grouped by
-/// ⌊f·8⌋ into buckets, each a small [`QuadHeap`]. Every entry of a lower
-/// bucket has a smaller f, and each bucket is ordered exactly, so entries
-/// pop in the same order as from one heap, but each heap stays small (the
-/// open list of a consistent-heuristic A* spans few f-levels).
-#[derive(Debug, Default)]
-pub(super) struct BucketQueue {
-    buckets: Vec<QuadHeap>,
-    /// No non-empty bucket lies below `cursor`.
-    cursor: usize,
-    /// Highest bucket used since the last clear.
-    high: usize,
-    len: usize,
+/// An entry of [`RadixHeap`]: the key is the bit pattern of a non-negative
+/// f64, which orders like the number itself.
+#[derive(Debug, Clone, Copy)]
+struct Keyed {
+    key: u64,
+    state: u32,
 }
 
-impl BucketQueue {
+/// Buckets of [`RadixHeap`]: bucket 0 holds keys equal to `last`, bucket
+/// b ≥ 1 the keys whose highest bit differing from `last` is bit b − 1.
+const RADIX_BUCKETS: usize = 65;
+
+/// A monotone priority queue (a radix heap, Ahuja et al. 1990) over exact
+/// f64 priorities: no pushed priority may be below the last popped one.
+///
+/// Consistent-heuristic A* satisfies this: a successor's f is at least its
+/// parent's. A successor whose f rounds below the parent's (by rounding
+/// only) is treated as equal to it. Pops are in exact priority order; among
+/// equal priorities the most recently pushed comes first, which on the
+/// plateaus of the octile heuristic keeps going deeper like a larger-g
+/// tie-break. Each entry moves down at most 64 buckets over its life, and a
+/// push or a pop from bucket 0 costs O(1), with no comparisons between
+/// entries except when a bucket is split.
+#[derive(Debug)]
+pub(super) struct RadixHeap {
+    buckets: [Vec<Keyed>; RADIX_BUCKETS],
+    /// Bit b − 1 set iff bucket b ≥ 1 is non-empty.
+    nonempty: u64,
+    last: u64,
+}
+
+impl Default for RadixHeap {
+    fn default() -> Self {
+        RadixHeap {
+            buckets: std::array::from_fn(|_| Vec::new()),
+            nonempty: 0,
+            last: 0,
+        }
+    }
+}
+
+impl RadixHeap {
     pub(super) fn clear(&mut self) {
-        let top = (self.high + 1).min(self.buckets.len());
-        for b in &mut self.buckets[..top] {
-            b.clear();
+        self.buckets[0].clear();
+        while self.nonempty != 0 {
+            let b = self.nonempty.trailing_zeros() as usize + 1;
+            self.buckets[b].clear();
+            self.nonempty &= self.nonempty - 1;
         }
-        self.cursor = 0;
-        self.high = 0;
-        self.len = 0;
+        self.last = 0;
     }
 
     #[inline]
-    pub(super) fn push(&mut self, e: Entry) {
-        let b = (e.f * BUCKET_SCALE) as usize;
-        if b >= self.buckets.len() {
-            self.buckets.resize_with(b + 1024, QuadHeap::default);
-        }
-        self.buckets[b].push(e);
-        self.cursor = self.cursor.min(b);
-        self.high = self.high.max(b);
-        self.len += 1;
+    fn bucket(&self, key: u64) -> usize {
+        (64 - (key ^ self.last).leading_zeros()) as usize
     }
 
+    /// Pushes `state` with priority `f` (finite, ≥ 0; raised to the last
+    /// popped priority if below it by rounding).
     #[inline]
-    pub(super) fn pop(&mut self) -> Option<Entry> {
-        if self.len == 0 {
+    pub(super) fn push(&mut self, f: f64, state: u32) {
+        let key = f.to_bits().max(self.last);
+        let b = self.bucket(key);
+        self.buckets[b].push(Keyed { key, state });
+        if b > 0 {
+            self.nonempty |= 1 << (b - 1);
+        }
+    }
+
+    /// Pops a state of least priority.
+    #[inline]
+    pub(super) fn pop(&mut self) -> Option<u32> {
+        if let Some(e) = self.buckets[0].pop() {
+            return Some(e.state);
+        }
+        if self.nonempty == 0 {
             return None;
         }
-        while self.buckets[self.cursor].v.is_empty() {
-            self.cursor += 1;
+        self.split();
+        self.buckets[0].pop().map(|e| e.state)
+    }
+
+    /// Moves the lowest non-empty bucket down around its least key, which
+    /// becomes `last`: every entry lands in a lower bucket, the least ones
+    /// in bucket 0.
+    #[cold]
+    fn split(&mut self) {
+        let b = self.nonempty.trailing_zeros() as usize + 1;
+        self.nonempty &= !(1 << (b - 1));
+        let mut v = std::mem::take(&mut self.buckets[b]);
+        self.last = v.iter().map(|e| e.key).min().expect("non-empty bucket");
+        for &e in &v {
+            let nb = self.bucket(e.key);
+            self.buckets[nb].push(e);
+            if nb > 0 {
+                self.nonempty |= 1 << (nb - 1);
+            }
         }
-        self.len -= 1;
-        self.buckets[self.cursor].pop()
+        v.clear();
+        self.buckets[b] = v;
     }
 }
 
@@ -163,28 +213,39 @@ mod tests {
     }
 
     #[test]
-    fn bucket_queue_pops_in_priority_order() {
-        let mut q = BucketQueue::default();
-        for round in 0..2 {
+    fn radix_heap_pops_in_priority_order_and_lifo_among_equals() {
+        let mut q = RadixHeap::default();
+        for round in 0..2u64 {
             let mut x = 99u64 + round;
-            let mut all = vec![];
-            for k in 0..3000u32 {
+            let mut popped = vec![];
+            let mut last = 0.0f64;
+            let mut pending: Vec<(f64, u32)> = vec![];
+            // Interleave pushes (never below the last pop) and pops.
+            for k in 0..6000u32 {
                 x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
-                let e = Entry {
-                    f: ((x >> 33) % 100_000) as f64 / 997.0,
-                    g: (k % 5) as f32,
-                    state: k,
-                };
-                all.push(e);
-                q.push(e);
+                if k % 3 == 2 {
+                    let s = q.pop().unwrap();
+                    let (f, _) = pending.iter().copied().find(|p| p.1 == s).unwrap();
+                    assert!(f >= last, "popped {f} after {last}");
+                    let least = pending.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+                    assert_eq!(f, least);
+                    pending.retain(|p| p.1 != s);
+                    last = f;
+                    popped.push(s);
+                } else {
+                    let f = last + ((x >> 33) % 64) as f64 / 7.0;
+                    pending.push((f, k));
+                    q.push(f, k);
+                }
             }
-            all.sort_by(|a, b| a.f.total_cmp(&b.f).then(b.g.total_cmp(&a.g)));
-            for want in all {
-                let got = q.pop().unwrap();
-                assert_eq!((got.f, got.g), (want.f, want.g));
-            }
-            assert!(q.pop().is_none());
             q.clear();
+            assert!(q.pop().is_none());
         }
+        // Equal priorities: the most recent first.
+        for s in 0..4 {
+            q.push(2.5, s);
+        }
+        assert_eq!(q.pop(), Some(3));
+        assert_eq!(q.pop(), Some(2));
     }
 }

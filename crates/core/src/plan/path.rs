@@ -192,6 +192,6 @@ fn adjacent_centres(grid: &crate::grid::OccupancyGrid, a: Point, b: Point) -> Op
     }
     let di = cb.i as i32 - ca.i as i32;
     let dj = cb.j as i32 - ca.j as i32;
-    let dir = crate::astar::DIRS.iter().position(|&x| x == (di, dj))?;
+    let dir = crate::moves::DIRS.iter().position(|&x| x == (di, dj))?;
     Some((ca, dir as u8))
 }
