@@ -30,10 +30,13 @@
 //! `heading_steps(h, d)·π/4`, is within the limit. The start state has no heading.
 //!
 //! ## Performance
-//! [`SearchSpace`] owns preallocated g-score, parent and generation arrays
-//! indexed by state, reused across queries (a generation counter avoids
-//! clearing them), and an open list with lazy deletion: for standard A*,
-//! whose f never decreases, a radix heap over the exact f64 keys; for the
+//! [`SearchSpace`] owns preallocated arrays indexed by state, reused across
+//! queries: g-scores (8 bytes, the only per-state data the inner loop reads
+//! besides one byte of parent heading and closed flag), and the list of
+//! states a query touched, which the next query resets instead of clearing
+//! everything. The open list uses lazy deletion: for standard A*,
+//! whose f never decreases, a ring of fine buckets over the exact f64 keys
+//! (an O(1) monotone queue, see `open::RingQueue`); for the
 //! improved search, whose f is not monotone, a 4-ary heap. The legal moves
 //! out of a cell at D = 0 come from one precomputed byte per cell
 //! ([`OccupancyGrid::moves`]), so an expansion visits only the set bits, with
@@ -43,7 +46,7 @@ use crate::clearance::ClearanceField;
 use crate::grid::{Cell, OccupancyGrid};
 use crate::moves::is_diagonal;
 pub use crate::moves::{heading_steps, DIRS};
-use open::{Entry, QuadHeap, RadixHeap};
+use open::{Entry, QuadHeap, RingQueue};
 use std::time::Instant;
 
 mod open;
@@ -56,6 +59,58 @@ const NO_HEADING: u8 = 8;
 /// States per cell in heading mode: 8 headings plus the heading-less start.
 const HEADING_SLOTS: usize = 9;
 const CLOSED: u8 = 0x80;
+/// `PRUNE[d][m]`: the moves out of a cell n reached from its parent p by
+/// direction d that cannot lower a g-score, given p's legal moves m (cell
+/// mode only). Moving back reaches p, which is closed. A neighbour x of n
+/// that p reaches by a legal move f (x = p + f) costs c(f) ≤ √2 from p but
+/// at least 2 through n, and p, expanded before n, already relaxed x: the
+/// relaxation through n would fail, so it is not tried. The pruning skips
+/// only failing relaxations, so expansions and results are unchanged. With
+/// D ≥ √2·r a legal diagonal at D = 0 may still be refused for its corners,
+/// so the search then passes m = 0 (only the move back is pruned).
+static PRUNE: [[u8; 256]; 8] = prune_table();
+
+const fn prune_table() -> [[u8; 256]; 8] {
+    let mut t = [[0u8; 256]; 8];
+    let mut d = 0;
+    while d < 8 {
+        let mut m = 0;
+        while m < 256 {
+            let mut bits = 1u8 << ((d + 4) % 8);
+            let mut e = 0;
+            while e < 8 {
+                let (x, y) = (DIRS[d].0 + DIRS[e].0, DIRS[d].1 + DIRS[e].1);
+                let mut f = 0;
+                while f < 8 {
+                    if DIRS[f].0 == x && DIRS[f].1 == y && (m >> f) & 1 == 1 {
+                        bits |= 1 << e;
+                    }
+                    f += 1;
+                }
+                e += 1;
+            }
+            t[d][m] = bits;
+            m += 1;
+        }
+        d += 1;
+    }
+    t
+}
+
+/// g of an untouched state.
+const UNSEEN: u64 = u64::MAX;
+/// One diagonal move in the packed move counts of g.
+const DIAGONAL_MOVE: u64 = 1 << 32;
+const STRAIGHT_MASK: u64 = (1 << 32) - 1;
+
+/// The length in cells of packed move counts: s + d·√2, rounded once, so
+/// that paths with equal counts have bit-identical lengths whatever the
+/// order of their moves.
+#[inline]
+fn length(g: u64) -> f64 {
+    (g & STRAIGHT_MASK) as f64 + (g >> 32) as f64 * SQRT2
+}
+
 /// How often (in expansions) the deadline is checked.
 const DEADLINE_STRIDE: usize = 4096;
 
@@ -116,24 +171,20 @@ pub enum SearchError {
     DeadlineExceeded { nodes_expanded: usize },
 }
 
-/// Per-state search record, 16 bytes, in one array so that a relaxation
-/// touches one cache line.
-#[derive(Debug, Clone, Copy, Default)]
-struct Node {
-    g: f64,
-    generation: u32,
-    /// Low bits: heading of the parent state (cell mode: the incoming move
-    /// direction); `CLOSED` bit once expanded.
-    info: u8,
-}
-
 /// Reusable search buffers (see the module docs). One per thread or worker.
 #[derive(Debug, Default)]
 pub struct SearchSpace {
-    nodes: Vec<Node>,
+    /// Best known g per state as move counts: straight moves in the low 32
+    /// bits, diagonal moves in the high 32 (g = s + d·√2 cells, see
+    /// [`length`]); `UNSEEN` when untouched.
+    g: Vec<u64>,
+    /// Per state, low bits: heading of the parent state (cell mode: the
+    /// incoming move direction); `CLOSED` bit once expanded.
+    info: Vec<u8>,
+    /// States whose `g` or `info` the last query set.
+    touched: Vec<u32>,
     heap: QuadHeap,
-    radix: RadixHeap,
-    current: u32,
+    ring: RingQueue,
 }
 
 impl SearchSpace {
@@ -143,20 +194,21 @@ impl SearchSpace {
 
     /// Number of states the buffers currently hold.
     pub fn capacity(&self) -> usize {
-        self.nodes.len()
+        self.g.len()
     }
 
     fn prepare(&mut self, states: usize) {
-        if self.nodes.len() < states {
-            self.nodes.resize(states, Node::default());
+        for &s in &self.touched {
+            self.g[s as usize] = UNSEEN;
+            self.info[s as usize] = 0;
+        }
+        self.touched.clear();
+        if self.g.len() < states {
+            self.g.resize(states, UNSEEN);
+            self.info.resize(states, 0);
         }
         self.heap.clear();
-        self.radix.clear();
-        self.current = self.current.wrapping_add(1);
-        if self.current == 0 {
-            self.nodes.iter_mut().for_each(|n| n.generation = 0);
-            self.current = 1;
-        }
+        self.ring.clear();
     }
 
     /// Runs one search. `grid` and `field` must describe the same map.
@@ -185,7 +237,6 @@ impl SearchSpace {
         let w = grid.width();
         let slots = if HEADINGS { HEADING_SLOTS } else { 1 };
         self.prepare(w * grid.height() * slots);
-        let cur = self.current;
         let moves = grid.moves();
         let d = p.safety_distance;
         let r = grid.resolution();
@@ -216,16 +267,17 @@ impl SearchSpace {
                 (if d_sg > 0.0 { 1.0 / d_sg } else { 0.0 }, heuristic_weight)
             }
         };
-        let eval = |i: i64, j: i64, g: f64| -> f64 {
+        // f from the move counts of g: for standard A*, f = A + B·√2 with
+        // integers A, B, rounded once, so equal f are bit-identical.
+        let eval = |i: i64, j: i64, g: u64| -> f64 {
             let di = (i - gi).unsigned_abs();
             let dj = (j - gj).unsigned_abs();
             let (lo, hi) = if di < dj { (di, dj) } else { (dj, di) };
-            let hval = (hi - lo) as f64 + SQRT2 * lo as f64;
             if IMPROVED {
                 let a = ((di * di + dj * dj) as f64).sqrt() * inv_dsg;
-                a * g + hw * hval
+                a * length(g) + hw * ((hi - lo) as f64 + SQRT2 * lo as f64)
             } else {
-                g + hval
+                ((g & STRAIGHT_MASK) + hi - lo) as f64 + ((g >> 32) + lo) as f64 * SQRT2
             }
         };
 
@@ -234,12 +286,10 @@ impl SearchSpace {
         } else {
             start_idx
         };
-        self.nodes[start_state] = Node {
-            g: 0.0,
-            generation: cur,
-            info: NO_HEADING,
-        };
-        let f0 = eval(p.start.i as i64, p.start.j as i64, 0.0);
+        self.g[start_state] = 0;
+        self.info[start_state] = NO_HEADING;
+        self.touched.push(start_state as u32);
+        let f0 = eval(p.start.i as i64, p.start.j as i64, 0);
         if IMPROVED {
             self.heap.push(Entry {
                 f: f0,
@@ -247,23 +297,23 @@ impl SearchSpace {
                 state: start_state as u32,
             });
         } else {
-            self.radix.push(f0, start_state as u32);
+            self.ring.push(f0, start_state as u32);
         }
         let mut expanded = 0usize;
         loop {
             let popped = if IMPROVED {
                 self.heap.pop().map(|e| e.state)
             } else {
-                self.radix.pop()
+                self.ring.pop()
             };
             let Some(s) = popped else { break };
             let s = s as usize;
-            let node = &mut self.nodes[s];
-            if node.info & CLOSED != 0 {
+            let info0 = self.info[s];
+            if info0 & CLOSED != 0 {
                 continue;
             }
-            node.info |= CLOSED;
-            let g0 = node.g;
+            self.info[s] = info0 | CLOSED;
+            let g0 = self.g[s];
             if expanded >= p.max_expansions {
                 return Err(SearchError::BudgetExceeded {
                     nodes_expanded: expanded,
@@ -291,6 +341,15 @@ impl SearchSpace {
             let mut todo = moves[idx];
             if HEADINGS {
                 todo &= turn_masks[heading as usize];
+            } else if info0 != NO_HEADING {
+                // Skip the relaxations the parent already made better.
+                let din = info0 as usize;
+                let parent_moves = if kmax == 0 {
+                    moves[idx.wrapping_add_signed(-offsets[din])]
+                } else {
+                    0
+                };
+                todo &= !PRUNE[din][parent_moves as usize];
             }
             while todo != 0 {
                 let dir = todo.trailing_zeros() as usize;
@@ -311,26 +370,25 @@ impl SearchSpace {
                 } else {
                     nidx
                 };
-                let ng = g0 + if diagonal { SQRT2 } else { 1.0 };
-                let node = &mut self.nodes[ns];
-                if node.generation == cur && (node.info & CLOSED != 0 || node.g <= ng) {
+                let ng = g0 + if diagonal { DIAGONAL_MOVE } else { 1 };
+                let old = self.g[ns];
+                if old == UNSEEN {
+                    self.touched.push(ns as u32);
+                } else if self.info[ns] & CLOSED != 0 || length(ng) >= length(old) {
                     continue;
                 }
-                *node = Node {
-                    g: ng,
-                    generation: cur,
-                    info: if HEADINGS { heading } else { dir as u8 },
-                };
+                self.g[ns] = ng;
+                self.info[ns] = if HEADINGS { heading } else { dir as u8 };
                 let (di, dj) = DIRS[dir];
                 let f = eval(ci + di as i64, cj + dj as i64, ng);
                 if IMPROVED {
                     self.heap.push(Entry {
                         f,
-                        g: ng as f32,
+                        g: length(ng) as f32,
                         state: ns as u32,
                     });
                 } else {
-                    self.radix.push(f, ns as u32);
+                    self.ring.push(f, ns as u32);
                 }
             }
         }
@@ -352,7 +410,7 @@ impl SearchSpace {
             let (idx, heading) = if HEADINGS {
                 (s / HEADING_SLOTS, (s % HEADING_SLOTS) as u8)
             } else {
-                (s, self.nodes[s].info & !CLOSED)
+                (s, self.info[s] & !CLOSED)
             };
             let (i, j) = ((idx as i64) % w, (idx as i64) / w);
             cells.push(Cell::new(i as u32, j as u32));
@@ -362,7 +420,7 @@ impl SearchSpace {
             let (di, dj) = DIRS[heading as usize];
             let pidx = ((j - dj as i64) * w + (i - di as i64)) as usize;
             s = if HEADINGS {
-                pidx * HEADING_SLOTS + (self.nodes[s].info & !CLOSED) as usize
+                pidx * HEADING_SLOTS + (self.info[s] & !CLOSED) as usize
             } else {
                 pidx
             };
@@ -370,7 +428,7 @@ impl SearchSpace {
         cells.reverse();
         SearchOutcome {
             cells,
-            cost: self.nodes[goal_state].g * grid.resolution(),
+            cost: length(self.g[goal_state]) * grid.resolution(),
             nodes_expanded: expanded,
         }
     }
@@ -553,7 +611,7 @@ mod tests {
     }
 
     #[test]
-    fn budget_and_generation_reuse() {
+    fn budget_and_buffer_reuse() {
         let g = OccupancyGrid::from_fn(30, 30, |i, j| i == 15 && j < 29);
         let f = ClearanceField::new(&g);
         let mut sp = SearchSpace::new();

@@ -1,7 +1,8 @@
 //! Open lists of the grid search: a 4-ary heap (smaller f, then larger g),
 //! for the improved search, whose f is not monotone; and for standard A*,
-//! whose f never decreases along the expansions, a monotone radix heap over
-//! the exact f64 keys (smaller f first; among equal f, the last pushed).
+//! whose f never decreases along the expansions, a monotone ring of fine
+//! buckets over the exact f64 keys (smaller f first; among equal f, the
+//! last pushed).
 
 /// An open-list entry: 16 bytes. `g` is only the tie-breaker (rounded to
 /// f32); exact g-scores live in the state array.
@@ -82,106 +83,192 @@ impl QuadHeap {
     }
 }
 
-/// An entry of [`RadixHeap`]: the key is the bit pattern of a non-negative
-/// f64, which orders like the number itself.
+/// Bucket width of [`RingQueue`]: 2^-16 cells of f.
+const RING_SCALE: f64 = 65536.0;
+/// Buckets in the ring: a span of 4 cells of f, more than the 2√2 by which
+/// a successor's f can exceed its parent's under the octile heuristic.
+const RING: usize = 1 << 18;
+const NIL: u32 = u32::MAX;
+const UNSET: u64 = u64::MAX;
+
+/// A pooled list node of [`RingQueue`]. `key` is the bit pattern of a
+/// non-negative f64, which orders like the number itself.
 #[derive(Debug, Clone, Copy)]
-struct Keyed {
+struct Link {
     key: u64,
     state: u32,
+    next: u32,
 }
 
-/// Buckets of [`RadixHeap`]: bucket 0 holds keys equal to `last`, bucket
-/// b ≥ 1 the keys whose highest bit differing from `last` is bit b − 1.
-const RADIX_BUCKETS: usize = 65;
-
-/// A monotone priority queue (a radix heap, Ahuja et al. 1990) over exact
-/// f64 priorities: no pushed priority may be below the last popped one.
+/// A monotone circular bucket queue (Dial 1969) over exact f64 priorities,
+/// for consistent-heuristic A*, where no pushed f is below the last popped
+/// one (by more than rounding, treated as equal) or more than 2√2 above it.
 ///
-/// Consistent-heuristic A* satisfies this: a successor's f is at least its
-/// parent's. A successor whose f rounds below the parent's (by rounding
-/// only) is treated as equal to it. Pops are in exact priority order; among
-/// equal priorities the most recently pushed comes first, which on the
-/// plateaus of the octile heuristic keeps going deeper like a larger-g
-/// tie-break. Each entry moves down at most 64 buckets over its life, and a
-/// push or a pop from bucket 0 costs O(1), with no comparisons between
-/// entries except when a bucket is split.
+/// A ring of buckets 2^-16 cells wide holds the open f-range without
+/// aliasing. Each bucket is a singly linked list of pooled nodes, sorted by
+/// key, with the most recently pushed first among equal keys, so pops are
+/// in exact priority order and plateaus of equal f are explored depth-first
+/// (like a larger-g tie-break). Distinct f = a + b√2 values are rarely
+/// closer than a bucket width on real maps, so the sorted insertion almost
+/// always lands at the head: push and pop are O(1), plus a two-level bitmap
+/// scan to the next non-empty bucket.
 #[derive(Debug)]
-pub(super) struct RadixHeap {
-    buckets: [Vec<Keyed>; RADIX_BUCKETS],
-    /// Bit b − 1 set iff bucket b ≥ 1 is non-empty.
-    nonempty: u64,
-    last: u64,
+pub(super) struct RingQueue {
+    head: Vec<u32>,
+    /// Bit per bucket: non-empty.
+    words: Vec<u64>,
+    /// Bit per word of `words`: non-zero.
+    summary: Vec<u64>,
+    pool: Vec<Link>,
+    free: u32,
+    /// Absolute bucket number (⌊f · RING_SCALE⌋) of the last popped entry,
+    /// at or below every entry; `UNSET` before the first push.
+    cur: u64,
+    len: usize,
 }
 
-impl Default for RadixHeap {
+impl Default for RingQueue {
     fn default() -> Self {
-        RadixHeap {
-            buckets: std::array::from_fn(|_| Vec::new()),
-            nonempty: 0,
-            last: 0,
+        RingQueue {
+            head: vec![NIL; RING],
+            words: vec![0; RING / 64],
+            summary: vec![0; RING / 64 / 64],
+            pool: Vec::new(),
+            free: NIL,
+            cur: UNSET,
+            len: 0,
         }
     }
 }
 
-impl RadixHeap {
+impl RingQueue {
     pub(super) fn clear(&mut self) {
-        self.buckets[0].clear();
-        while self.nonempty != 0 {
-            let b = self.nonempty.trailing_zeros() as usize + 1;
-            self.buckets[b].clear();
-            self.nonempty &= self.nonempty - 1;
+        for (sw, summary) in self.summary.iter_mut().enumerate() {
+            while *summary != 0 {
+                let w = sw * 64 + summary.trailing_zeros() as usize;
+                let word = &mut self.words[w];
+                while *word != 0 {
+                    self.head[w * 64 + word.trailing_zeros() as usize] = NIL;
+                    *word &= *word - 1;
+                }
+                *summary &= *summary - 1;
+            }
         }
-        self.last = 0;
+        self.pool.clear();
+        self.free = NIL;
+        self.cur = UNSET;
+        self.len = 0;
     }
 
-    #[inline]
-    fn bucket(&self, key: u64) -> usize {
-        (64 - (key ^ self.last).leading_zeros()) as usize
+    fn alloc(&mut self, link: Link) -> u32 {
+        if self.free != NIL {
+            let i = self.free;
+            self.free = self.pool[i as usize].next;
+            self.pool[i as usize] = link;
+            i
+        } else {
+            self.pool.push(link);
+            (self.pool.len() - 1) as u32
+        }
     }
 
-    /// Pushes `state` with priority `f` (finite, ≥ 0; raised to the last
-    /// popped priority if below it by rounding).
+    /// Pushes `state` with priority `f` (finite, ≥ 0).
     #[inline]
     pub(super) fn push(&mut self, f: f64, state: u32) {
-        let key = f.to_bits().max(self.last);
-        let b = self.bucket(key);
-        self.buckets[b].push(Keyed { key, state });
-        if b > 0 {
-            self.nonempty |= 1 << (b - 1);
+        let key = f.to_bits();
+        let mut b = (f * RING_SCALE) as u64;
+        if self.cur == UNSET {
+            self.cur = b;
+        } else {
+            b = b.max(self.cur);
         }
+        debug_assert!(b - self.cur < RING as u64, "f beyond the ring");
+        let slot = b as usize % RING;
+        let h = self.head[slot];
+        let at = self.alloc(Link {
+            key,
+            state,
+            next: h,
+        });
+        if h == NIL {
+            self.head[slot] = at;
+            self.words[slot / 64] |= 1 << (slot % 64);
+            self.summary[slot / 4096] |= 1 << (slot / 64 % 64);
+        } else if key <= self.pool[h as usize].key {
+            self.head[slot] = at;
+        } else {
+            // Rare: a distinct key within 2^-16 of another. Insert before
+            // the first node with a key ≥ `key`.
+            let mut p = h as usize;
+            loop {
+                let n = self.pool[p].next;
+                if n == NIL || self.pool[n as usize].key >= key {
+                    break;
+                }
+                p = n as usize;
+            }
+            self.pool[at as usize].next = self.pool[p].next;
+            self.pool[p].next = at;
+        }
+        self.len += 1;
     }
 
     /// Pops a state of least priority.
     #[inline]
     pub(super) fn pop(&mut self) -> Option<u32> {
-        if let Some(e) = self.buckets[0].pop() {
-            return Some(e.state);
-        }
-        if self.nonempty == 0 {
+        if self.len == 0 {
             return None;
         }
-        self.split();
-        self.buckets[0].pop().map(|e| e.state)
-    }
-
-    /// Moves the lowest non-empty bucket down around its least key, which
-    /// becomes `last`: every entry lands in a lower bucket, the least ones
-    /// in bucket 0.
-    #[cold]
-    fn split(&mut self) {
-        let b = self.nonempty.trailing_zeros() as usize + 1;
-        self.nonempty &= !(1 << (b - 1));
-        let mut v = std::mem::take(&mut self.buckets[b]);
-        self.last = v.iter().map(|e| e.key).min().expect("non-empty bucket");
-        for &e in &v {
-            let nb = self.bucket(e.key);
-            self.buckets[nb].push(e);
-            if nb > 0 {
-                self.nonempty |= 1 << (nb - 1);
+        let mut slot = self.cur as usize % RING;
+        if self.head[slot] == NIL {
+            let next = self.next_nonempty(slot);
+            self.cur += ((next + RING - slot) % RING) as u64;
+            slot = next;
+        }
+        let at = self.head[slot];
+        let Link { state, next, .. } = self.pool[at as usize];
+        self.head[slot] = next;
+        if next == NIL {
+            self.words[slot / 64] &= !(1 << (slot % 64));
+            if self.words[slot / 64] == 0 {
+                self.summary[slot / 4096] &= !(1 << (slot / 64 % 64));
             }
         }
-        v.clear();
-        self.buckets[b] = v;
+        self.pool[at as usize].next = self.free;
+        self.free = at;
+        self.len -= 1;
+        Some(state)
+    }
+
+    /// The first non-empty bucket at or after `slot`, going round the ring.
+    fn next_nonempty(&self, slot: usize) -> usize {
+        let w0 = slot / 64;
+        let rest = self.words[w0] & (!0u64 << (slot % 64));
+        if rest != 0 {
+            return w0 * 64 + rest.trailing_zeros() as usize;
+        }
+        // The next non-zero word after w0, by the summary, going round.
+        let nsum = self.summary.len();
+        let (s0, bit) = (w0 / 64, w0 % 64);
+        let mut word = None;
+        let first = if bit == 63 {
+            0
+        } else {
+            self.summary[s0] & (!0u64 << (bit + 1))
+        };
+        if first != 0 {
+            word = Some(s0 * 64 + first.trailing_zeros() as usize);
+        } else {
+            for k in 1..=nsum {
+                let s = (s0 + k) % nsum;
+                if self.summary[s] != 0 {
+                    word = Some(s * 64 + self.summary[s].trailing_zeros() as usize);
+                    break;
+                }
+            }
+        }
+        let w = word.expect("len > 0 but no bucket is non-empty");
+        w * 64 + self.words[w].trailing_zeros() as usize
     }
 }
 
@@ -213,8 +300,8 @@ mod tests {
     }
 
     #[test]
-    fn radix_heap_pops_in_priority_order_and_lifo_among_equals() {
-        let mut q = RadixHeap::default();
+    fn ring_queue_pops_in_priority_order_and_lifo_among_equals() {
+        let mut q = RingQueue::default();
         for round in 0..2u64 {
             let mut x = 99u64 + round;
             let mut popped = vec![];
@@ -233,7 +320,14 @@ mod tests {
                     last = f;
                     popped.push(s);
                 } else {
-                    let f = last + ((x >> 33) % 64) as f64 / 7.0;
+                    // Within the 2√2 span; every fourth key a hair (below the bucket
+                    // width) above a multiple of 1/7, so buckets mix keys.
+                    let hair = if k % 4 == 0 {
+                        1e-7 * ((x >> 20) % 5) as f64
+                    } else {
+                        0.0
+                    };
+                    let f = last + ((x >> 33) % 20) as f64 / 7.0 + hair;
                     pending.push((f, k));
                     q.push(f, k);
                 }
@@ -241,6 +335,20 @@ mod tests {
             q.clear();
             assert!(q.pop().is_none());
         }
+        // Emptied by a pop, then a push above and one equal to the popped
+        // priority (a successor on a plateau): the equal one first.
+        q.clear();
+        q.push(37.9, 1);
+        assert_eq!(q.pop(), Some(1));
+        q.push(38.5, 2);
+        q.push(37.9, 3);
+        // Each in its own bucket (not clamped into 38.5's, a sorted list).
+        let slot = |f: f64| (f * RING_SCALE) as usize % RING;
+        assert_eq!(q.pool[q.head[slot(37.9)] as usize].state, 3);
+        assert_eq!(q.pool[q.head[slot(38.5)] as usize].state, 2);
+        assert_eq!(q.pop(), Some(3));
+        assert_eq!(q.pop(), Some(2));
+        assert_eq!(q.pop(), None);
         // Equal priorities: the most recent first.
         for s in 0..4 {
             q.push(2.5, s);
