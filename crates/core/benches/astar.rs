@@ -77,11 +77,19 @@ use skyplan_core::moves::DIRS;
 /// The same grid model through `pathfinding::astar` (no allocation in the
 /// successor function: a fixed array, filtered).
 fn pathfinding_length(g: &OccupancyGrid, s: Cell, t: Cell) -> Option<f64> {
+    pathfinding_search(g, s, t).map(|(c, _)| c)
+}
+
+/// Length and expansions (calls of the successor function) of
+/// `pathfinding::astar`.
+fn pathfinding_search(g: &OccupancyGrid, s: Cell, t: Cell) -> Option<(f64, usize)> {
     let free = |i: i32, j: i32| !g.is_occupied(i as i64, j as i64);
     let (ti, tj) = (t.i as i32, t.j as i32);
+    let expanded = std::cell::Cell::new(0usize);
     pathfinding::directed::astar::astar(
         &(s.i as i32, s.j as i32),
         |&(i, j)| {
+            expanded.set(expanded.get() + 1);
             DIRS.map(|(di, dj)| {
                 let (ni, nj) = (i + di, j + dj);
                 let ok = free(ni, nj) && (di == 0 || dj == 0 || (free(ni, j) && free(i, nj)));
@@ -103,7 +111,7 @@ fn pathfinding_length(g: &OccupancyGrid, s: Cell, t: Cell) -> Option<f64> {
         },
         |&p| p == (ti, tj),
     )
-    .map(|(_, c)| c.0)
+    .map(|(_, c)| (c.0, expanded.get()))
 }
 
 fn request(s: &Scenario) -> PlanRequest {
@@ -141,13 +149,16 @@ fn movingai(c: &mut Criterion) {
         let map = ProcessedMap::from_grid(name, grid.clone());
         let mut planner = Planner::new();
         let mut space = SearchSpace::new();
+        let (mut ours_expanded, mut theirs_expanded) = (0, 0);
         for s in &sample {
             let ours = planner.plan(&map, &request(s)).unwrap().length;
-            let bare = space
+            let out = space
                 .search(&map.grid, &map.clearance, &search_params(s))
-                .unwrap()
-                .cost;
-            let theirs = pathfinding_length(&grid, s.start, s.goal).unwrap();
+                .unwrap();
+            let bare = out.cost;
+            let (theirs, expanded) = pathfinding_search(&grid, s.start, s.goal).unwrap();
+            ours_expanded += out.nodes_expanded;
+            theirs_expanded += expanded;
             assert!(
                 s.length_matches(ours),
                 "{name}: {ours} vs listed {}",
@@ -174,10 +185,13 @@ fn movingai(c: &mut Criterion) {
             theirs_best = theirs_best.min(t.elapsed().as_secs_f64());
         }
         eprintln!(
-            "interleaved {name}: skyplan_plan {:.1} µs/query, pathfinding {:.1} µs/query, ratio {:.2}",
+            "interleaved {name}: skyplan_plan {:.1} µs/query, pathfinding {:.1} µs/query, ratio {:.2}; \
+             expansions/query skyplan {} pathfinding {}",
             ours_best * 1e6 / SAMPLE as f64,
             theirs_best * 1e6 / SAMPLE as f64,
-            theirs_best / ours_best
+            theirs_best / ours_best,
+            ours_expanded / SAMPLE,
+            theirs_expanded / SAMPLE
         );
         let mut group = c.benchmark_group(format!("movingai/{name}"));
         group.sample_size(10);

@@ -29,18 +29,27 @@
 //! move in direction d from heading h is allowed iff the turn between them,
 //! `heading_steps(h, d)·π/4`, is within the limit. The start state has no heading.
 //!
+//! ## Exact costs and tie-breaking
+//! g is kept as the counts of straight and diagonal moves, so a path's cost
+//! s + d·√2 is rounded once, whatever the order of its moves, and so is
+//! standard A*'s f = A + B·√2 (integers A, B). Equal-cost alternatives
+//! therefore have bit-identical keys: ties are real ties, broken towards the
+//! most recently pushed state (depth-first along f-plateaus, like the usual
+//! larger-g rule), and the reported cost carries no accumulated rounding.
+//!
 //! ## Performance
 //! [`SearchSpace`] owns preallocated arrays indexed by state, reused across
-//! queries: g-scores (8 bytes, the only per-state data the inner loop reads
-//! besides one byte of parent heading and closed flag), and the list of
-//! states a query touched, which the next query resets instead of clearing
-//! everything. The open list uses lazy deletion: for standard A*,
-//! whose f never decreases, a ring of fine buckets over the exact f64 keys
-//! (an O(1) monotone queue, see `open::RingQueue`); for the
-//! improved search, whose f is not monotone, a 4-ary heap. The legal moves
-//! out of a cell at D = 0 come from one precomputed byte per cell
-//! ([`OccupancyGrid::moves`]), so an expansion visits only the set bits, with
-//! no bounds or corner tests. No allocation happens per expansion.
+//! queries: g (8 bytes) and one byte of parent heading and closed flag, the
+//! only per-state data the inner loop reads, and the list of states a query
+//! touched, which the next query resets instead of clearing everything. The
+//! open list uses lazy deletion: for standard A*, whose f never decreases
+//! and exceeds the expanded f by at most 2√2, a ring of fine buckets (O(1)
+//! push and pop in exact order, `open::RingQueue`); for the improved search,
+//! whose f is not monotone, a 4-ary heap. The legal moves out of a cell at
+//! D = 0 come from one precomputed byte per cell ([`OccupancyGrid::moves`]),
+//! so an expansion visits only their set bits, with no bounds or corner
+//! tests, and skips those its parent already relaxed better (`PRUNE`). No
+//! allocation happens per expansion.
 
 use crate::clearance::ClearanceField;
 use crate::grid::{Cell, OccupancyGrid};

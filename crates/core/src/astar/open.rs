@@ -129,10 +129,11 @@ pub(super) struct RingQueue {
 
 impl Default for RingQueue {
     fn default() -> Self {
+        // The ring (1 MB) is allocated by the first push.
         RingQueue {
-            head: vec![NIL; RING],
-            words: vec![0; RING / 64],
-            summary: vec![0; RING / 64 / 64],
+            head: Vec::new(),
+            words: Vec::new(),
+            summary: Vec::new(),
             pool: Vec::new(),
             free: NIL,
             cur: UNSET,
@@ -175,6 +176,11 @@ impl RingQueue {
     /// Pushes `state` with priority `f` (finite, ≥ 0).
     #[inline]
     pub(super) fn push(&mut self, f: f64, state: u32) {
+        if self.head.is_empty() {
+            self.head = vec![NIL; RING];
+            self.words = vec![0; RING / 64];
+            self.summary = vec![0; RING / 64 / 64];
+        }
         let key = f.to_bits();
         let mut b = (f * RING_SCALE) as u64;
         if self.cur == UNSET {
