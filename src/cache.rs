@@ -1,6 +1,6 @@
 //! The bounded LRU of processed maps (grid + clearance field), so a plan never
 //! reruns preprocessing. Bounded both by the number of maps and by their total
-//! number of cells (≈ 9 bytes each: occupancy, squared clearance, nearest
+//! number of cells (≈ 10 bytes each: occupancy, move mask, squared clearance, nearest
 //! index); the most recently inserted map is always kept.
 
 use lru::LruCache;

@@ -39,18 +39,34 @@ pub fn heading_steps(a: u8, b: u8) -> u8 {
 /// `DIRS[d]` stays in the grid, lands on a free cell and, if diagonal, passes
 /// between two free side cells. The cell itself may be occupied. O(cells).
 pub fn move_masks(grid: &OccupancyGrid) -> Vec<u8> {
-    let (w, h) = (grid.width() as i64, grid.height() as i64);
+    let (w, h) = (grid.width(), grid.height());
+    // Free flags (1 = free) with a one-cell occupied border, so every
+    // neighbour is an index offset away with no bounds test.
+    let pw = w + 2;
+    let mut free = vec![0u8; pw * (h + 2)];
+    for (j, row) in grid.cells().chunks_exact(w).enumerate() {
+        let out = &mut free[(j + 1) * pw + 1..][..w];
+        for (f, &occupied) in out.iter_mut().zip(row) {
+            *f = !occupied as u8;
+        }
+    }
     let mut masks = vec![0u8; grid.len()];
-    for j in 0..h {
-        for i in 0..w {
-            let mut m = 0u8;
-            for (d, &(di, dj)) in DIRS.iter().enumerate() {
-                let (ni, nj) = (i + di as i64, j + dj as i64);
-                let legal = !grid.is_occupied(ni, nj)
-                    && (!is_diagonal(d) || !grid.is_occupied(ni, j) && !grid.is_occupied(i, nj));
-                m |= (legal as u8) << d;
-            }
-            masks[(j * w + i) as usize] = m;
+    for (j, out) in masks.chunks_exact_mut(w).enumerate() {
+        let below = &free[j * pw..][..pw];
+        let here = &free[(j + 1) * pw..][..pw];
+        let above = &free[(j + 2) * pw..][..pw];
+        for (i, m) in out.iter_mut().enumerate() {
+            // Padded column of the cell is i + 1.
+            let (west, east) = (here[i], here[i + 2]);
+            let (south, north) = (below[i + 1], above[i + 1]);
+            *m = east
+                | (above[i + 2] & east & north) << 1
+                | north << 2
+                | (above[i] & west & north) << 3
+                | west << 4
+                | (below[i] & west & south) << 5
+                | south << 6
+                | (below[i + 2] & east & south) << 7;
         }
     }
     masks

@@ -106,6 +106,7 @@ impl ProcessedMap {
             obstacles: vec![],
         };
         let clearance = ClearanceField::new(&grid);
+        grid.moves(); // built now, with the rest of what belongs to the map
         ProcessedMap {
             spec,
             polygons: vec![],
@@ -178,6 +179,8 @@ pub fn preprocess(spec: &MapSpec, limits: &MapLimits) -> Result<ProcessedMap, Ma
         .map(|(k, o)| process_obstacle(k, o, &frame, &mut grid, &mut work))
         .collect();
     let clearance = ClearanceField::new(&grid);
+    // The move masks belong to the map too: built here, not by the first plan.
+    grid.moves();
     Ok(ProcessedMap {
         spec: spec.clone(),
         polygons,
