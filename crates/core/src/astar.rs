@@ -106,7 +106,8 @@ const fn prune_table() -> [[u8; 256]; 8] {
     t
 }
 
-/// g of an untouched state.
+/// g of an untouched state (as move counts; never a real path's: that would
+/// take 2^32 − 1 moves of each kind, more than there are states).
 const UNSEEN: u64 = u64::MAX;
 /// One diagonal move in the packed move counts of g.
 const DIAGONAL_MOVE: u64 = 1 << 32;
@@ -185,7 +186,10 @@ pub enum SearchError {
 pub struct SearchSpace {
     /// Best known g per state as move counts: straight moves in the low 32
     /// bits, diagonal moves in the high 32 (g = s + d·√2 cells, see
-    /// [`length`]); `UNSEEN` when untouched.
+    /// [`length`]), stored bitwise complemented so that `UNSEEN` is 0: a
+    /// fresh array is zeroed memory the OS commits page by page, so a short
+    /// search on a huge map keeps only the pages it touched resident.
+    /// Read and write through [`SearchSpace::g`] / [`SearchSpace::set_g`].
     g: Vec<u64>,
     /// Per state, low bits: heading of the parent state (cell mode: the
     /// incoming move direction); `CLOSED` bit once expanded.
@@ -206,15 +210,27 @@ impl SearchSpace {
         self.g.len()
     }
 
+    #[inline]
+    fn g(&self, state: usize) -> u64 {
+        !self.g[state]
+    }
+
+    #[inline]
+    fn set_g(&mut self, state: usize, g: u64) {
+        self.g[state] = !g;
+    }
+
     fn prepare(&mut self, states: usize) {
         for &s in &self.touched {
-            self.g[s as usize] = UNSEEN;
+            self.g[s as usize] = !UNSEEN;
             self.info[s as usize] = 0;
         }
         self.touched.clear();
         if self.g.len() < states {
-            self.g.resize(states, UNSEEN);
-            self.info.resize(states, 0);
+            // Fresh zeroed allocations (all states UNSEEN), not `resize`,
+            // which would write, and so commit, every page.
+            self.g = vec![!UNSEEN; states];
+            self.info = vec![0; states];
         }
         self.heap.clear();
         self.ring.clear();
@@ -295,7 +311,7 @@ impl SearchSpace {
         } else {
             start_idx
         };
-        self.g[start_state] = 0;
+        self.set_g(start_state, 0);
         self.info[start_state] = NO_HEADING;
         self.touched.push(start_state as u32);
         let f0 = eval(p.start.i as i64, p.start.j as i64, 0);
@@ -322,7 +338,7 @@ impl SearchSpace {
                 continue;
             }
             self.info[s] = info0 | CLOSED;
-            let g0 = self.g[s];
+            let g0 = self.g(s);
             if expanded >= p.max_expansions {
                 return Err(SearchError::BudgetExceeded {
                     nodes_expanded: expanded,
@@ -380,13 +396,13 @@ impl SearchSpace {
                     nidx
                 };
                 let ng = g0 + if diagonal { DIAGONAL_MOVE } else { 1 };
-                let old = self.g[ns];
+                let old = self.g(ns);
                 if old == UNSEEN {
                     self.touched.push(ns as u32);
                 } else if self.info[ns] & CLOSED != 0 || length(ng) >= length(old) {
                     continue;
                 }
-                self.g[ns] = ng;
+                self.set_g(ns, ng);
                 self.info[ns] = if HEADINGS { heading } else { dir as u8 };
                 let (di, dj) = DIRS[dir];
                 let f = eval(ci + di as i64, cj + dj as i64, ng);
@@ -437,7 +453,7 @@ impl SearchSpace {
         cells.reverse();
         SearchOutcome {
             cells,
-            cost: length(self.g[goal_state]) * grid.resolution(),
+            cost: length(self.g(goal_state)) * grid.resolution(),
             nodes_expanded: expanded,
         }
     }
