@@ -52,13 +52,16 @@ pub struct Config {
     #[arg(long, env = "SKYPLAN_CACHE_MAPS", default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..))]
     pub cache_maps: u64,
 
-    /// Most grid cells (summed over cached maps) kept in the cache; about 9 bytes each.
+    /// Most grid cells (summed over cached maps) kept in the cache; about 10 bytes each.
     /// The most recently used map is always kept, whatever its size.
     #[arg(long, env = "SKYPLAN_CACHE_MAX_CELLS", default_value_t = 50_000_000)]
     pub cache_max_cells: u64,
 
-    /// Largest map accepted, in grid cells (width × height).
-    #[arg(long, env = "SKYPLAN_MAX_CELLS", default_value_t = skyplan_core::map::DEFAULT_MAX_CELLS, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Largest map accepted, in grid cells (width × height); at most
+    /// 477 218 588 (`skyplan_core::map::MAX_CELLS`). A search on a map of n
+    /// cells reserves 81·n bytes per worker (9 per (cell, heading) state);
+    /// only the pages it touches become resident.
+    #[arg(long, env = "SKYPLAN_MAX_CELLS", default_value_t = skyplan_core::map::DEFAULT_MAX_CELLS, value_parser = clap::value_parser!(u64).range(1..=skyplan_core::map::MAX_CELLS))]
     pub max_cells: u64,
 
     /// Largest request body accepted, in bytes (larger: 413).
@@ -188,6 +191,24 @@ mod tests {
         assert_eq!(c.max_cells, 25_000_000);
         assert!(c.api_keys.is_none());
         assert_eq!(c.log_format, LogFormat::Text);
+    }
+
+    #[test]
+    fn rejects_max_cells_beyond_what_a_search_can_index() {
+        #[derive(clap::Parser, Debug)]
+        struct Wrapper {
+            #[command(flatten)]
+            config: Config,
+        }
+        let parse = |v: u64| {
+            let mut cmd = <Wrapper as clap::CommandFactory>::command();
+            cmd = cmd.mut_args(|a| a.env(None::<&str>));
+            cmd.try_get_matches_from(["skyplan", "--max-cells", &v.to_string()])
+        };
+        let ceiling = skyplan_core::map::MAX_CELLS;
+        assert!(parse(ceiling).is_ok());
+        let err = parse(ceiling + 1).unwrap_err().to_string();
+        assert!(err.contains("--max-cells"), "{err}");
     }
 
     #[test]

@@ -66,6 +66,10 @@ impl utoipa::ToSchema for Coord {}
 /// Default limit on the number of grid cells of one map.
 pub const DEFAULT_MAX_CELLS: u64 = 25_000_000;
 
+/// The most cells any map may have, whatever [`MapLimits::max_cells`] says:
+/// the searches index (cell, heading) states — 9 per cell — with `u32`.
+pub const MAX_CELLS: u64 = u32::MAX as u64 / 9;
+
 /// A map as uploaded: bounds, resolution and obstacles.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
@@ -130,7 +134,8 @@ impl Obstacle {
 /// Limits applied while validating a map.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapLimits {
-    /// Largest allowed `width × height` in cells.
+    /// Largest allowed `width × height` in cells (never more than
+    /// [`MAX_CELLS`]).
     pub max_cells: u64,
 }
 

@@ -13,6 +13,7 @@
 //! `bucket map width height start_x start_y goal_x goal_y optimal_length`.
 
 use crate::grid::{Cell, OccupancyGrid};
+use crate::map::MAX_CELLS;
 
 /// Why a Moving AI file was rejected. `line` is 1-based.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -93,6 +94,23 @@ pub fn parse_map(text: &str) -> Result<OccupancyGrid, MovingAiError> {
         return Err(MovingAiError::Header {
             line,
             reason: "expected `map`".into(),
+        });
+    }
+    // Check the size before allocating: a header may promise any size.
+    let cells = width.checked_mul(height).filter(|&n| n as u64 <= MAX_CELLS);
+    let Some(cells) = cells else {
+        return Err(MovingAiError::Header {
+            line,
+            reason: format!("a {width} × {height} map has more than {MAX_CELLS} cells"),
+        });
+    };
+    if text.len() < cells {
+        return Err(MovingAiError::Header {
+            line,
+            reason: format!(
+                "a {width} × {height} map needs {cells} map characters, the file has {} bytes",
+                text.len()
+            ),
         });
     }
     let mut grid = OccupancyGrid::new(width, height, crate::Point::new(0.0, 0.0), 1.0);
@@ -241,6 +259,16 @@ mod tests {
     use super::*;
 
     const MAP: &str = "type octile\r\nheight 2\r\nwidth 3\r\nmap\r\n.@T\r\nGS.";
+
+    #[test]
+    fn rejects_a_header_promising_more_cells_than_the_file_or_a_search_holds() {
+        let huge = "type octile\nheight 100000\nwidth 100000\nmap\n....\n";
+        let e = parse_map(huge).unwrap_err().to_string();
+        assert!(e.contains("more than"), "{e}");
+        let short = "type octile\nheight 1000\nwidth 1000\nmap\n....\n";
+        let e = parse_map(short).unwrap_err().to_string();
+        assert!(e.contains("needs 1000000 map characters"), "{e}");
+    }
 
     #[test]
     fn parses_crlf_map_without_final_newline() {

@@ -2,7 +2,7 @@
 //! unknown fields.
 
 use skyplan_core::map::{
-    Bounds, Coord, CurveSegment, MapError, MapLimits, MapSpec, Obstacle, MAX_NAME_CHARS,
+    Bounds, Coord, CurveSegment, MapError, MapLimits, MapSpec, Obstacle, MAX_CELLS, MAX_NAME_CHARS,
 };
 use skyplan_core::preprocess::preprocess;
 use std::f64::consts::{PI, TAU};
@@ -255,6 +255,25 @@ fn rejects_more_cells_than_limit() {
     huge.bounds.max = c(1e12, 1e12);
     huge.resolution = 1e-12;
     assert!(matches!(err(&huge), MapError::TooManyCells { .. }));
+}
+
+#[test]
+fn no_limit_admits_more_cells_than_a_search_can_index() {
+    let mut s = map_with(vec![]);
+    // 30 000 × 20 000 = 6e8 cells > MAX_CELLS.
+    s.bounds.max = c(30_000., 20_000.);
+    let e = s
+        .validate(&MapLimits {
+            max_cells: u64::MAX,
+        })
+        .unwrap_err();
+    assert_eq!(
+        e,
+        MapError::TooManyCells {
+            cells: 600_000_000,
+            limit: MAX_CELLS
+        }
+    );
 }
 
 #[test]

@@ -19,8 +19,9 @@
 //!   as many segments.
 //! - Obstacles may lie partly or wholly outside the bounds; only the part
 //!   inside is rasterized.
+//! - At most `limits.max_cells` cells, and never more than [`MAX_CELLS`].
 
-use super::{Coord, MapError, MapLimits, MapSpec, Obstacle};
+use super::{Coord, MapError, MapLimits, MapSpec, Obstacle, MAX_CELLS};
 use crate::geometry::curve::{self, Step};
 use crate::geometry::{all_collinear, first_repeated_point, first_self_intersection};
 use crate::Point;
@@ -72,10 +73,11 @@ impl MapSpec {
         }
         let cells_along = |extent: f64| (extent / self.resolution - 1e-9).ceil().max(1.0);
         let cells = cells_along(max.x() - min.x()) * cells_along(max.y() - min.y());
-        if cells > limits.max_cells as f64 {
+        let limit = limits.max_cells.min(MAX_CELLS);
+        if cells > limit as f64 {
             return Err(MapError::TooManyCells {
                 cells: cells.min(u64::MAX as f64) as u64,
-                limit: limits.max_cells,
+                limit,
             });
         }
         for (index, obstacle) in self.obstacles.iter().enumerate() {
