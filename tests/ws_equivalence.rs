@@ -29,6 +29,12 @@ fn sense(circles: &[(Point, f64)], pose: &Pose, range: f64) -> Vec<Value> {
         .collect()
 }
 
+/// A frame a session sends after a `command` when the planner replanned on
+/// its own: the new `ready`, or the `replan_failed` error.
+fn is_replan_answer(v: &Value) -> bool {
+    v["type"] == "ready" || (v["type"] == "error" && v["code"] == "replan_failed")
+}
+
 async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f64, f64)]) -> usize {
     let spec: MapSpec = serde_json::from_value(map.clone()).unwrap();
     let processed = preprocess(&spec, &MapLimits::default()).unwrap();
@@ -80,7 +86,7 @@ async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f6
         )
         .await;
         let mut c = recv(&mut ws).await;
-        while c["type"] == "ready" {
+        while is_replan_answer(&c) {
             replans += 1;
             c = recv(&mut ws).await;
         }
@@ -103,24 +109,17 @@ async fn replay(map: Value, start: [f64; 2], goal: [f64; 2], unknown: &[(f64, f6
         match futures::StreamExt::next(&mut ws).await {
             Some(Ok(tokio_tungstenite::tungstenite::Message::Text(t))) => {
                 let v: Value = serde_json::from_str(t.as_str()).unwrap();
-                assert_eq!(v["type"], "ready", "{v}");
+                assert!(is_replan_answer(&v), "{v}");
                 replans += 1;
             }
             Some(Ok(tokio_tungstenite::tungstenite::Message::Close(_))) | None => break,
             _ => {}
         }
     }
-    // The simulator counts replan attempts; the session announces the
-    // successful ones (a failed replan keeps the path, in both). That the
-    // commands stayed identical after them shows both replanned alike.
-    assert!(
-        replans <= sim.replans,
-        "{replans} ready frames for {} replans",
-        sim.replans
-    );
+    // The simulator counts replan attempts; the session answers each one,
+    // with a `ready` or, when it found no path, a `replan_failed` error.
     assert_eq!(
-        replans == 0,
-        sim.replans == 0,
+        replans, sim.replans,
         "the session replanned when the simulator did"
     );
     server.stop().await;

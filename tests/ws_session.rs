@@ -184,6 +184,53 @@ async fn a_given_global_path_is_followed_and_replan_goes_around_what_was_seen() 
     server.stop().await;
 }
 
+#[tokio::test]
+async fn a_failed_automatic_replan_is_announced_and_the_session_goes_on() {
+    let server = Server::start(|_| {}).await;
+    let id = server.upload(&circle_map("open", 12.0, &[]), None).await;
+    let mut ws = server.connect(None).await.unwrap();
+    let s = Pose::new(1.5, 6.0, 0.0);
+    let goal = [10.0, 6.0];
+    let ready = start(
+        &mut ws,
+        &id,
+        s,
+        goal,
+        json!({"params": {"replan_after": 5.0}}),
+    )
+    .await;
+    assert_eq!(ready["type"], "ready", "{ready}");
+    let dt = ready["dt"].as_f64().unwrap();
+    // An unknown obstacle covering the goal: the way stays blocked and no
+    // replan can reach the goal.
+    let hidden = Hidden {
+        x: goal[0],
+        y: goal[1],
+        r: 1.5,
+    };
+    let flown = fly(&mut ws, s, dt, &[hidden], 3.0, 600).await;
+    assert!(!flown.arrived);
+    assert!(flown.replans.is_empty(), "{:?}", flown.replans);
+    let failure = flown
+        .replan_failures
+        .first()
+        .expect("the blocked session announced its failed replan");
+    assert!(failure["field"].is_null(), "{failure}");
+    let message = failure["message"].as_str().unwrap();
+    assert!(
+        message.starts_with("automatic replan failed ("),
+        "{message}"
+    );
+    assert!(
+        message.ends_with("still following the previous path"),
+        "{message}"
+    );
+    // The session is alive and still answers.
+    send(&mut ws, json!({"type": "stop"})).await;
+    assert_eq!(recv_close(&mut ws).await.0, 1000);
+    server.stop().await;
+}
+
 /// Reports one obstacle at tick 1, then hovers unseeing for `quiet` ticks,
 /// then asks for a replan; returns the replanned path.
 async fn replan_after_losing_sight(

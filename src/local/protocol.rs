@@ -127,7 +127,9 @@ pub struct CommandFrame {
     pub status: CommandStatus,
 }
 
-/// `error`: a frame was refused; the session goes on unless a close follows.
+/// `error`: a frame was refused, or (code `replan_failed`, right after a
+/// `command`) the automatic replan that tick triggered found no path; the
+/// session goes on unless a close follows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[schema(example = json!({
     "type": "error",
@@ -140,8 +142,11 @@ pub struct ErrorFrame {
     /// `invalid_frame`, `unknown_type`, `binary_frame`, `frame_too_large`,
     /// `not_started`, `seq_not_increasing`, `invalid_parameter`,
     /// `map_not_found`, planner codes (`out_of_bounds`, `blocked`,
-    /// `too_close`, `unreachable`, …), `overloaded`, `internal`, and
-    /// `fatal` (the planner failed; the server then closes with 1011).
+    /// `too_close`, `unreachable`, …), `replan_failed` (not a refusal: the
+    /// way has been blocked for `replan_after` seconds and no new path was
+    /// found; the old one is kept and the planner retries after another
+    /// `replan_after`), `overloaded`, `internal`, and `fatal` (the planner
+    /// failed; the server then closes with 1011).
     pub code: String,
     /// What went wrong.
     pub message: String,

@@ -27,7 +27,8 @@ use std::time::Instant;
 #[derive(Debug)]
 pub enum Answer {
     /// Send these frames (a `command` may be followed by a `ready` when the
-    /// planner replanned on its own) and go on.
+    /// planner replanned on its own, or by a `replan_failed` error when that
+    /// replan found no path) and go on.
     Frames(Vec<ServerFrame>),
     /// `stop`: close with 1000.
     Stop,
@@ -297,7 +298,19 @@ impl Session {
             match replanned {
                 Ok(p) => frames.push(self.ready_for(p)),
                 Err(e) => {
-                    tracing::debug!(session = %self.id, error = %e, "automatic replan failed; keeping the path")
+                    // The client must know its way stays blocked: say so
+                    // (the session goes on; the planner tries again after
+                    // another `replan_after`).
+                    let reason = FrameError::from(ApiError::Plan(e));
+                    tracing::info!(session = %self.id, error = %reason, "automatic replan failed; keeping the path");
+                    frames.push(ServerFrame::error(
+                        "replan_failed",
+                        format!(
+                            "automatic replan failed ({}): {}; still following the previous path",
+                            reason.code, reason.message
+                        ),
+                        None,
+                    ));
                 }
             }
         }

@@ -158,6 +158,9 @@ pub struct Flown {
     pub commands: Vec<Value>,
     /// `ready` frames received after commands (automatic replans).
     pub replans: Vec<Value>,
+    /// `replan_failed` error frames received after commands (automatic
+    /// replans that found no path).
+    pub replan_failures: Vec<Value>,
 }
 
 /// Flies a started session: integrates each command with the unicycle for
@@ -177,6 +180,7 @@ pub async fn fly(
     let mut poses = vec![pose];
     let mut commands = Vec::new();
     let mut replans = Vec::new();
+    let mut replan_failures = Vec::new();
     let mut min_hidden = f64::INFINITY;
     for seq in 1..=max_ticks {
         let mut detections = Vec::new();
@@ -208,9 +212,16 @@ pub async fn fly(
         )
         .await;
         let mut c = recv(ws).await;
-        // A `ready` after a command: the planner replanned on its own.
-        while c["type"] == "ready" {
-            replans.push(c);
+        // A `ready` after a command: the planner replanned on its own; a
+        // `replan_failed` error: it tried and found no path.
+        loop {
+            if c["type"] == "ready" {
+                replans.push(c);
+            } else if c["type"] == "error" && c["code"] == "replan_failed" {
+                replan_failures.push(c);
+            } else {
+                break;
+            }
             c = recv(ws).await;
         }
         assert_eq!(c["type"], "command", "{c}");
@@ -226,6 +237,7 @@ pub async fn fly(
                 min_hidden_clearance: min_hidden,
                 commands,
                 replans,
+                replan_failures,
             };
         }
         pose = unicycle(pose, vel, dt);
@@ -238,6 +250,7 @@ pub async fn fly(
         min_hidden_clearance: min_hidden,
         commands,
         replans,
+        replan_failures,
     }
 }
 

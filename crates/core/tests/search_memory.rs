@@ -28,10 +28,7 @@ fn short_search_on_a_huge_map_keeps_the_state_arrays_mostly_unresident() {
     // clearance) is about 10 bytes per cell = 250 MB; the heading-state
     // arrays of the improved search reserve 81 bytes per cell = 2 GB.
     let n = 5000;
-    let map = ProcessedMap::from_grid(
-        "huge",
-        OccupancyGrid::new(n, n, Point::new(0.0, 0.0), 1.0),
-    );
+    let map = ProcessedMap::from_grid("huge", OccupancyGrid::new(n, n, Point::new(0.0, 0.0), 1.0));
     let mut planner = Planner::new();
     let req = PlanRequest::new(
         Coord::new(10.5, 10.5),
