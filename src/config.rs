@@ -110,19 +110,23 @@ impl Config {
     /// The defaults, as `skyplan serve` with no flags and no environment would use
     /// (environment variables are NOT read).
     pub fn defaults() -> Self {
+        Self::from_args_without_env(&[]).expect("defaults parse")
+    }
+
+    /// `args` (flags only) parsed with the environment masked: clap reads
+    /// `env` values at parse time, so this goes through `Command` with env
+    /// disabled.
+    pub fn from_args_without_env(args: &[&str]) -> Result<Self, clap::Error> {
         #[derive(clap::Parser)]
         struct Wrapper {
             #[command(flatten)]
             config: Config,
         }
-        // Parse an empty command line with the environment masked: clap reads
-        // `env` values at parse time, so go through `Command` with env disabled.
         let mut cmd = <Wrapper as clap::CommandFactory>::command();
         cmd = cmd.mut_args(|a| a.env(None::<&str>));
-        let matches = cmd
-            .try_get_matches_from(["skyplan"])
-            .expect("defaults parse");
-        <Config as clap::FromArgMatches>::from_arg_matches(&matches).expect("defaults build")
+        let matches =
+            cmd.try_get_matches_from(std::iter::once("skyplan").chain(args.iter().copied()))?;
+        <Config as clap::FromArgMatches>::from_arg_matches(&matches)
     }
 
     pub fn plan_budget(&self) -> Duration {
@@ -195,18 +199,9 @@ mod tests {
 
     #[test]
     fn rejects_max_cells_beyond_what_a_search_can_index() {
-        #[derive(clap::Parser, Debug)]
-        struct Wrapper {
-            #[command(flatten)]
-            config: Config,
-        }
-        let parse = |v: u64| {
-            let mut cmd = <Wrapper as clap::CommandFactory>::command();
-            cmd = cmd.mut_args(|a| a.env(None::<&str>));
-            cmd.try_get_matches_from(["skyplan", "--max-cells", &v.to_string()])
-        };
+        let parse = |v: u64| Config::from_args_without_env(&["--max-cells", &v.to_string()]);
         let ceiling = skyplan_core::map::MAX_CELLS;
-        assert!(parse(ceiling).is_ok());
+        assert_eq!(parse(ceiling).unwrap().max_cells, ceiling);
         let err = parse(ceiling + 1).unwrap_err().to_string();
         assert!(err.contains("--max-cells"), "{err}");
     }
