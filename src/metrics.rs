@@ -1,6 +1,8 @@
 //! Prometheus metrics in the text exposition format (version 0.0.4): HTTP
 //! requests and latency histograms per route, plans by algorithm and outcome,
-//! map preprocessing by outcome, cache hits and misses, jobs in flight.
+//! map preprocessing by outcome, cache hits and misses, jobs in flight,
+//! `/plan/local` sessions (open, limit, opened) and their global replans by
+//! trigger and outcome.
 //!
 //! Routes are labelled by their template (`/maps/{id}`), never by the raw
 //! path, so label cardinality stays bounded.
@@ -49,6 +51,18 @@ struct Inner {
     plans: BTreeMap<(String, String), u64>,
     /// outcome → count
     preprocess: BTreeMap<String, u64>,
+    /// (trigger, outcome) → count
+    replans: BTreeMap<(&'static str, String), u64>,
+}
+
+/// What `/metrics` reads off the rest of the server at render time.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Live {
+    pub cache_maps: usize,
+    pub cache_cells: u64,
+    pub sessions_open: usize,
+    pub sessions_limit: usize,
+    pub sessions_opened: u64,
 }
 
 /// All counters of one server.
@@ -116,6 +130,16 @@ impl Metrics {
             .or_default() += 1;
     }
 
+    /// One `/plan/local` global replan (`trigger`: `automatic` or
+    /// `requested`) finished with `outcome` (`ok` or a problem code).
+    pub fn record_replan(&self, trigger: &'static str, outcome: &str) {
+        *self
+            .lock()
+            .replans
+            .entry((trigger, outcome.to_string()))
+            .or_default() += 1;
+    }
+
     pub fn cache_hit(&self) {
         self.cache_hits.fetch_add(1, Ordering::Relaxed);
     }
@@ -129,8 +153,8 @@ impl Metrics {
         self.jobs_in_flight.fetch_sub(1, Ordering::Relaxed);
     }
 
-    /// The exposition text. `cache_usage` is `(maps, cells)` of the map cache.
-    pub fn render(&self, cache_usage: (usize, u64)) -> String {
+    /// The exposition text, with the gauges of `live`.
+    pub fn render(&self, live: Live) -> String {
         let inner = self.lock();
         let mut out = String::new();
         let w = &mut out;
@@ -194,6 +218,16 @@ impl Metrics {
                 escape(o)
             );
         }
+
+        let _ = writeln!(w, "# HELP skyplan_ws_replans_total Global replans of /plan/local sessions by trigger (automatic or requested) and outcome (ok or the problem code).");
+        let _ = writeln!(w, "# TYPE skyplan_ws_replans_total counter");
+        for ((t, o), n) in &inner.replans {
+            let _ = writeln!(
+                w,
+                "skyplan_ws_replans_total{{trigger=\"{t}\",outcome=\"{}\"}} {n}",
+                escape(o)
+            );
+        }
         drop(inner);
 
         let counters = [
@@ -207,6 +241,11 @@ impl Metrics {
                 "Processed-map lookups that rebuilt the map from the database.",
                 self.cache_misses.load(Ordering::Relaxed),
             ),
+            (
+                "skyplan_ws_sessions_opened_total",
+                "/plan/local sessions opened since the server started.",
+                live.sessions_opened,
+            ),
         ];
         for (name, help, v) in counters {
             let _ = writeln!(w, "# HELP {name} {help}\n# TYPE {name} counter\n{name} {v}");
@@ -215,12 +254,22 @@ impl Metrics {
             (
                 "skyplan_map_cache_maps",
                 "Processed maps in the cache.",
-                cache_usage.0 as i64,
+                live.cache_maps as i64,
             ),
             (
                 "skyplan_map_cache_cells",
                 "Grid cells of the processed maps in the cache.",
-                cache_usage.1 as i64,
+                live.cache_cells as i64,
+            ),
+            (
+                "skyplan_ws_sessions_open",
+                "/plan/local sessions open now.",
+                live.sessions_open as i64,
+            ),
+            (
+                "skyplan_ws_sessions_limit",
+                "Most /plan/local sessions open at once (SKYPLAN_WS_MAX_SESSIONS).",
+                live.sessions_limit as i64,
             ),
             (
                 "skyplan_jobs_in_flight",
@@ -268,7 +317,7 @@ mod tests {
         m.record_request("GET", "/maps/{id}", 200, 0.0007);
         m.record_request("GET", "/maps/{id}", 404, 0.3);
         m.record_request("GET", "/maps/{id}", 200, 42.0);
-        let text = m.render((0, 0));
+        let text = m.render(Live::default());
         assert!(text.contains(
             "skyplan_http_request_duration_seconds_bucket{method=\"GET\",route=\"/maps/{id}\",le=\"0.001\"} 1"
         ));
@@ -289,11 +338,40 @@ mod tests {
         m.record_plan("improved", "ok");
         m.record_plan("improved", "ok");
         m.record_plan("standard", "unreachable");
-        let text = m.render((1, 2500));
+        let text = m.render(Live {
+            cache_maps: 1,
+            cache_cells: 2500,
+            ..Live::default()
+        });
         assert!(text.contains("skyplan_plans_total{algorithm=\"improved\",outcome=\"ok\"} 2"));
         assert!(
             text.contains("skyplan_plans_total{algorithm=\"standard\",outcome=\"unreachable\"} 1")
         );
         assert!(text.contains("skyplan_map_cache_cells 2500"));
+    }
+
+    #[test]
+    fn sessions_and_replans_are_exposed() {
+        let m = Metrics::default();
+        m.record_replan("automatic", "ok");
+        m.record_replan("automatic", "blocked");
+        m.record_replan("automatic", "blocked");
+        m.record_replan("requested", "ok");
+        let text = m.render(Live {
+            sessions_open: 3,
+            sessions_limit: 1024,
+            sessions_opened: 7,
+            ..Live::default()
+        });
+        for line in [
+            "skyplan_ws_replans_total{trigger=\"automatic\",outcome=\"blocked\"} 2",
+            "skyplan_ws_replans_total{trigger=\"automatic\",outcome=\"ok\"} 1",
+            "skyplan_ws_replans_total{trigger=\"requested\",outcome=\"ok\"} 1",
+            "skyplan_ws_sessions_open 3",
+            "skyplan_ws_sessions_limit 1024",
+            "skyplan_ws_sessions_opened_total 7",
+        ] {
+            assert!(text.lines().any(|l| l == line), "{line} missing in\n{text}");
+        }
     }
 }

@@ -70,7 +70,9 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
 /// Text exposition format 0.0.4: `skyplan_http_requests_total` and
 /// `skyplan_http_request_duration_seconds` per method and route template,
 /// `skyplan_plans_total` by algorithm and outcome, `skyplan_preprocess_total`,
-/// `skyplan_map_cache_hits_total` / `_misses_total`, cache size and jobs in flight.
+/// `skyplan_map_cache_hits_total` / `_misses_total`, cache size, jobs in
+/// flight, `/plan/local` sessions (`skyplan_ws_sessions_open`, `_limit`,
+/// `_opened_total`) and `skyplan_ws_replans_total` by trigger and outcome.
 #[utoipa::path(get, path = "/metrics", tag = "operations",
     responses((status = 200, description = "Metrics", body = String, content_type = "text/plain; version=0.0.4")))]
 pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
@@ -79,7 +81,7 @@ pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
             header::CONTENT_TYPE,
             "text/plain; version=0.0.4; charset=utf-8",
         )],
-        state.metrics.render(state.cache.usage()),
+        state.metrics.render(state.live()),
     )
 }
 

@@ -48,6 +48,18 @@ impl AppState {
         }
     }
 
+    /// The gauges `/metrics` reads off the cache and the session registry.
+    pub fn live(&self) -> crate::metrics::Live {
+        let (cache_maps, cache_cells) = self.cache.usage();
+        crate::metrics::Live {
+            cache_maps,
+            cache_cells,
+            sessions_open: self.sessions.open(),
+            sessions_limit: self.sessions.limit(),
+            sessions_opened: self.sessions.opened(),
+        }
+    }
+
     /// The map limits uploads are validated against.
     pub fn map_limits(&self) -> MapLimits {
         MapLimits {

@@ -225,6 +225,23 @@ async fn a_failed_automatic_replan_is_announced_and_the_session_goes_on() {
         message.ends_with("still following the previous path"),
         "{message}"
     );
+    // Operators see them in /metrics (the last tick's failure, if any, is
+    // counted but was not read by the client).
+    let counted = counter(
+        &server,
+        r#"skyplan_ws_replans_total{trigger="automatic",outcome="blocked"}"#,
+    )
+    .await;
+    let announced = flown.replan_failures.len() as u64;
+    assert!(
+        counted == announced || counted == announced + 1,
+        "{counted} vs {announced}"
+    );
+    assert_eq!(counter(&server, "skyplan_ws_sessions_open").await, 1);
+    assert_eq!(
+        counter(&server, "skyplan_ws_sessions_opened_total").await,
+        1
+    );
     // The session is alive and still answers.
     send(&mut ws, json!({"type": "stop"})).await;
     assert_eq!(recv_close(&mut ws).await.0, 1000);

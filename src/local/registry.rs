@@ -137,6 +137,11 @@ impl Registry {
     pub fn limit(&self) -> usize {
         self.max
     }
+
+    /// Sessions opened since the registry was made.
+    pub fn opened(&self) -> u64 {
+        self.next.load(Ordering::Relaxed) - 1
+    }
 }
 
 #[cfg(test)]
@@ -153,6 +158,7 @@ mod tests {
         assert_eq!(r.open(), 2);
         drop(a);
         assert!(r.try_open().is_some());
+        assert_eq!(r.opened(), 3);
     }
 
     #[test]

@@ -295,6 +295,8 @@ impl Session {
             let replanned = self
                 .blocking(move |f| f.planner.replan(&f.map.map, pose))
                 .await?;
+            let outcome = replanned.as_ref().map_or_else(|e| e.code(), |_| "ok");
+            self.state.metrics.record_replan("automatic", outcome);
             match replanned {
                 Ok(p) => frames.push(self.ready_for(p)),
                 Err(e) => {
@@ -364,6 +366,8 @@ impl Session {
                 f.planner.replan(&f.map.map, pose)
             })
             .await?;
+        let outcome = planned.as_ref().map_or_else(|e| e.code(), |_| "ok");
+        self.state.metrics.record_replan("requested", outcome);
         let p = planned.map_err(|e| FrameError::from(ApiError::Plan(e)))?;
         Ok(Answer::Frames(vec![self.ready_for(p)]))
     }
