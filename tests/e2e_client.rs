@@ -31,7 +31,7 @@ fn keyed_client(s: &TestServer, key: &str) -> Client {
 }
 
 fn paper_spec() -> types::MapSpec {
-    let v = common::paper_map().expect("examples/paper/map.json exists");
+    let v = common::paper_map();
     serde_json::from_value(v).expect("the paper map fits the generated MapSpec")
 }
 

@@ -42,7 +42,7 @@ async fn plans_with_both_algorithms() {
 
 #[tokio::test]
 async fn plans_on_the_paper_map_with_both_algorithms() {
-    let map = paper_map().expect("examples/paper/map.json");
+    let map = paper_map();
     let s = TestServer::start(|_| {}).await;
     let id = s.upload(&map, None).await;
     let detail: Value = s.get(&format!("/maps/{id}")).await.json().await.unwrap();

@@ -5,7 +5,7 @@ mod common;
 use common::{assert_problem, small_map, TestServer};
 
 fn paper() -> serde_json::Value {
-    common::paper_map().expect("examples/paper/map.json exists")
+    common::paper_map()
 }
 
 #[tokio::test]

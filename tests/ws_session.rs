@@ -90,11 +90,6 @@ async fn a_client_flies_around_an_unknown_obstacle_on_the_global_path_and_arrive
     server.stop().await;
 }
 
-fn paper_map() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper/map.json");
-    serde_json::from_str(&std::fs::read_to_string(path).expect("examples/paper/map.json")).unwrap()
-}
-
 #[tokio::test]
 async fn on_the_paper_map_a_client_avoids_an_unknown_obstacle_and_arrives() {
     let server = Server::start(|_| {}).await;

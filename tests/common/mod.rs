@@ -183,11 +183,11 @@ pub fn walled_goal_map(side: f64) -> Value {
     })
 }
 
-/// The paper scenario map (`examples/paper/map.json`); `None` if missing.
-pub fn paper_map() -> Option<Value> {
+/// The paper scenario map (`examples/paper/map.json`).
+pub fn paper_map() -> Value {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper/map.json");
-    let text = std::fs::read_to_string(path).ok()?;
-    Some(serde_json::from_str(&text).expect("examples/paper/map.json is JSON"))
+    let text = std::fs::read_to_string(path).expect("examples/paper/map.json exists");
+    serde_json::from_str(&text).expect("examples/paper/map.json is JSON")
 }
 
 /// Sends raw bytes to the server and returns everything it answers (the

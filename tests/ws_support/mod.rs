@@ -1,15 +1,12 @@
-//! Shared by the `/plan/local` and `/plan/simulate` integration tests: a real
-//! server on an ephemeral port, map upload, a WebSocket client, and a client
+//! Shared by the `/plan/local` and `/plan/simulate` integration tests: the
+//! HTTP tests' server (`common`) with a WebSocket client, and a client
 //! vehicle that integrates the commands it receives (unicycle, eq. 7).
 #![allow(dead_code)]
 
 use futures::{SinkExt, StreamExt};
 use serde_json::{json, Value};
-use skyplan::config::Config;
-use skyplan::server::{spawn, ServerHandle};
 use skyplan_core::detection::{Pose, Velocity};
 use skyplan_core::dwa::unicycle;
-use std::net::SocketAddr;
 use std::time::Duration;
 use tokio::net::TcpStream;
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
@@ -19,45 +16,15 @@ use tokio_tungstenite::{MaybeTlsStream, WebSocketStream};
 
 pub type Ws = WebSocketStream<MaybeTlsStream<TcpStream>>;
 
-/// A server on 127.0.0.1:0 with its own SQLite file.
-pub struct Server {
-    pub addr: SocketAddr,
-    pub handle: Option<ServerHandle>,
-    _dir: tempfile::TempDir,
-}
+#[path = "../common/mod.rs"]
+mod common;
+pub use common::*;
 
-impl Server {
-    pub async fn start(tweak: impl FnOnce(&mut Config)) -> Server {
-        let dir = tempfile::tempdir().unwrap();
-        let mut config = Config::defaults();
-        config.addr = "127.0.0.1:0".parse().unwrap();
-        config.database_url = format!("sqlite://{}", dir.path().join("skyplan.db").display());
-        tweak(&mut config);
-        let (addr, handle) = spawn(config).await.expect("server starts");
-        Server {
-            addr,
-            handle: Some(handle),
-            _dir: dir,
-        }
-    }
+/// The HTTP tests' server (127.0.0.1:0, its own SQLite file), which these
+/// tests also open WebSockets on.
+pub type Server = TestServer;
 
-    pub fn url(&self, path: &str) -> String {
-        format!("http://{}{path}", self.addr)
-    }
-
-    /// Uploads `map` (with the optional Bearer `key`) and returns its id.
-    pub async fn upload(&self, map: &Value, key: Option<&str>) -> String {
-        let mut req = reqwest::Client::new().post(self.url("/maps")).json(map);
-        if let Some(k) = key {
-            req = req.bearer_auth(k);
-        }
-        let res = req.send().await.unwrap();
-        let status = res.status();
-        let body: Value = res.json().await.unwrap();
-        assert!(status.is_success(), "upload failed: {status} {body}");
-        body["id"].as_str().expect("map id").to_string()
-    }
-
+impl TestServer {
     /// Opens `/plan/local` (with the optional Bearer `key`).
     pub async fn connect(
         &self,
@@ -73,12 +40,6 @@ impl Server {
         tokio_tungstenite::connect_async(req)
             .await
             .map(|(ws, _)| ws)
-    }
-
-    pub async fn stop(mut self) {
-        if let Some(h) = self.handle.take() {
-            h.shutdown().await.unwrap();
-        }
     }
 }
 
