@@ -78,16 +78,7 @@ impl LocalConfig {
 impl Default for LocalConfig {
     /// The documented defaults (environment not read).
     fn default() -> Self {
-        #[derive(clap::Parser)]
-        struct Wrapper {
-            #[command(flatten)]
-            local: LocalConfig,
-        }
-        let cmd = <Wrapper as clap::CommandFactory>::command().mut_args(|a| a.env(None::<&str>));
-        let matches = cmd
-            .try_get_matches_from(["skyplan"])
-            .expect("defaults parse");
-        <LocalConfig as clap::FromArgMatches>::from_arg_matches(&matches).expect("defaults build")
+        crate::config::Config::defaults().local
     }
 }
 
