@@ -155,6 +155,16 @@ struct Reply {
     omega: f64,
     #[serde(default)]
     status: String,
+    #[serde(default)]
+    code: String,
+}
+
+impl Reply {
+    /// What a session sends after a `command` when it replanned on its own:
+    /// a new `ready`, or a `replan_failed` error. Not an answer to a tick.
+    fn is_replan_notice(&self) -> bool {
+        self.kind == "ready" || (self.kind == "error" && self.code == "replan_failed")
+    }
 }
 
 #[derive(Default)]
@@ -289,20 +299,25 @@ async fn session(
             errors += 1;
             break;
         }
+        // The answer to this tick; replan notices left over from the last
+        // one are skipped. Only the fields the vehicle needs are parsed (the
+        // trajectory is skipped).
         let reply = loop {
             match ws.next().await {
-                Some(Ok(Message::Text(t))) => break Some(t),
+                Some(Ok(Message::Text(t))) => match serde_json::from_str::<Reply>(t.as_str()) {
+                    Ok(r) if r.is_replan_notice() => continue,
+                    parsed => break Some(parsed),
+                },
                 Some(Ok(_)) => continue,
                 _ => break None,
             }
         };
-        let Some(t) = reply else {
+        let Some(parsed) = reply else {
             errors += 1;
             break;
         };
         let took = sent.elapsed();
-        // Only the fields the vehicle needs (the trajectory is skipped).
-        let Ok(v) = serde_json::from_str::<Reply>(t.as_str()) else {
+        let Ok(v) = parsed else {
             errors += 1;
             continue;
         };
