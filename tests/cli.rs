@@ -89,6 +89,34 @@ fn plan_prints_the_improved_plan_with_paper_defaults() {
 }
 
 #[test]
+fn plan_from_the_goal_to_itself_is_one_point_of_length_zero() {
+    for algorithm in ["standard", "improved"] {
+        let out = skyplan(&[
+            "plan",
+            "--map",
+            &paper_map(),
+            "--start",
+            "0.5,0.5",
+            "--goal",
+            "0.5,0.5",
+            "--algorithm",
+            algorithm,
+        ]);
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        let p = json(&out);
+        assert_eq!(p["path"], serde_json::json!([[0.5, 0.5]]), "{algorithm}");
+        assert_eq!(
+            p["key_nodes"],
+            serde_json::json!([[0.5, 0.5]]),
+            "{algorithm}"
+        );
+        assert_eq!(p["turns"], 0, "{algorithm}");
+        // Exactly 0.0: not the −0.0 an empty f64 sum gives.
+        assert!(stdout.contains("\"length\": 0.0"), "{algorithm}: {stdout}");
+    }
+}
+
+#[test]
 fn plan_standard_on_the_paper_map_is_longer_than_improved() {
     let args = |alg: &str| -> f64 {
         let out = skyplan(&[

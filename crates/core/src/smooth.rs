@@ -48,7 +48,11 @@ pub fn remove_collinear(path: &[Point]) -> Vec<Point> {
 
 /// Total polyline length.
 pub fn path_length(path: &[Point]) -> f64 {
-    path.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    // A fold from +0.0: `Sum` starts at −0.0, which a one-point path would
+    // report (and serialize) as its length.
+    path.windows(2)
+        .map(|w| (w[1] - w[0]).norm())
+        .fold(0.0, |a, b| a + b)
 }
 
 /// Number of turns (interior nodes with a turn above [`ANGLE_EPS`]) and the largest turn.
@@ -184,6 +188,14 @@ mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    #[test]
+    fn a_one_point_path_has_positive_zero_length() {
+        let l = path_length(&pts(&[(0.5, 0.5)]));
+        assert_eq!(l, 0.0);
+        assert!(l.is_sign_positive(), "{l}");
+        assert_eq!(path_length(&pts(&[(0.0, 0.0), (3.0, 4.0)])), 5.0);
     }
 
     #[test]
