@@ -42,6 +42,9 @@
 //! queries: g (8 bytes) and one byte of parent heading and closed flag, the
 //! only per-state data the inner loop reads, and the list of states a query
 //! touched, which the next query resets instead of clearing everything. The
+//! arrays are grown as zeroed allocations (an unseen state is all-zero), so
+//! the OS commits only the pages a search touches: a short query on a huge
+//! map costs what it visits, not 81 bytes per cell. The
 //! open list uses lazy deletion: for standard A*, whose f never decreases
 //! and exceeds the expanded f by at most 2√2, a ring of fine buckets (O(1)
 //! push and pop in exact order, `open::RingQueue`); for the improved search,
