@@ -82,6 +82,17 @@ fn joinable(
     d: f64,
     limit: f64,
 ) -> bool {
+    if a == b {
+        // Joining a node to a later visit of the same point cuts a loop
+        // (a turn-limited search may circle to turn round): the path then
+        // goes prev → a → next, and that turn is what must stay in the limit.
+        // (`turn_angle` of a zero-length segment is 0, so the checks below
+        // would let any loop go.)
+        return match (prev, next) {
+            (Some(p), Some(n)) => turn_angle(p, a, n) <= limit,
+            _ => true,
+        };
+    }
     if prev.is_some_and(|p| turn_angle(p, a, b) > limit) {
         return false;
     }
@@ -122,11 +133,17 @@ fn string_pull(
             j += 1;
         } else {
             i = j - 1;
-            out.push(p[i]);
+            // A loop cut back to its own start point adds no node: `prev`
+            // must stay the real predecessor.
+            if out.last() != Some(&p[i]) {
+                out.push(p[i]);
+            }
             j = i + 2;
         }
     }
-    out.push(p[p.len() - 1]);
+    if out.last() != Some(&p[p.len() - 1]) {
+        out.push(p[p.len() - 1]);
+    }
     out
 }
 
@@ -188,6 +205,33 @@ mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    #[test]
+    fn cutting_a_loop_must_keep_the_turn_it_leaves_within_the_limit() {
+        // Joining B to a later visit of B removes the loop between: the path
+        // then turns at B from A→B to B→next.
+        let g = OccupancyGrid::new(20, 20, Point::new(0.0, 0.0), 1.0);
+        let f = ClearanceField::new(&g);
+        let (a, b) = (Point::new(10.5, 10.5), Point::new(14.5, 10.5));
+        let north = Point::new(14.5, 14.5);
+        let north_east = Point::new(18.5, 14.5);
+        let join = |next: Point| {
+            joinable(
+                &g,
+                &f,
+                Some(a),
+                b,
+                b,
+                Some(next),
+                0.0,
+                FRAC_PI_4 + ANGLE_EPS,
+            )
+        };
+        assert!(!join(north), "a 90° turn is left where the loop was");
+        assert!(join(north_east));
+        // With no neighbour on one side there is no turn to keep.
+        assert!(joinable(&g, &f, None, b, b, Some(north), 0.0, FRAC_PI_4));
     }
 
     #[test]

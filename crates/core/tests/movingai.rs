@@ -1,6 +1,8 @@
 //! Standard A* (D = 0, no turn limit, no smoothing) against the Moving AI Lab
 //! benchmark scenarios, whose optimal octile lengths (no corner cutting) were
 //! computed by others: a sample of every map here, all of them behind `--ignored`.
+//! The improved planner's invariants (turn limit, clearance) on the same
+//! scenarios, checked from the returned path itself.
 //!
 //! The data folder is `$SKYPLAN_MOVINGAI_DIR`, else `../shared/data/movingai`
 //! beside the repository. A missing folder fails the test.
@@ -129,6 +131,94 @@ fn standard_astar_matches_sampled_movingai_optima_on_every_map() {
 #[ignore = "runs all ~45,000 scenarios; use --release -- --ignored"]
 fn standard_astar_matches_all_movingai_optima() {
     run_all(1);
+}
+
+/// The largest turn along `path`, computed here (not the planner's figure).
+fn max_turn(path: &[Coord]) -> f64 {
+    path.windows(3)
+        .map(|w| {
+            let (ux, uy) = (w[1].x() - w[0].x(), w[1].y() - w[0].y());
+            let (vx, vy) = (w[2].x() - w[1].x(), w[2].y() - w[1].y());
+            if (ux == 0.0 && uy == 0.0) || (vx == 0.0 && vy == 0.0) {
+                return 0.0;
+            }
+            (ux * vy - uy * vx).abs().atan2(ux * vx + uy * vy)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Improved A* with smoothing at the paper's turn limit, for D = 0.8 (the
+/// default) and D = 0, on every `stride`-th scenario of each map: a plan
+/// keeps every turn within π/4 and clearance > D; the only refusals are a
+/// start or goal too close to a wall for D.
+fn improved_invariants(stride: usize) -> usize {
+    let mut checked = 0;
+    for (m, s) in pairs()
+        .into_iter()
+        .filter(|(_, s)| !s.starts_with(data_dir().join("v2")))
+    {
+        let grid = parse_map(&std::fs::read_to_string(&m).unwrap()).unwrap();
+        let map = ProcessedMap::from_grid("movingai", grid);
+        let scens = parse_scen(&std::fs::read_to_string(&s).unwrap()).unwrap();
+        let mut planner = Planner::new();
+        for sc in scens.iter().step_by(stride) {
+            let centre =
+                |c: skyplan_core::grid::Cell| Coord::new(c.i as f64 + 0.5, c.j as f64 + 0.5);
+            for d in [0.8, 0.0] {
+                let mut req =
+                    PlanRequest::new(centre(sc.start), centre(sc.goal), Algorithm::Improved);
+                req.safety_distance = d;
+                let what = format!("{}: {:?}→{:?} D {d}", m.display(), sc.start, sc.goal);
+                match planner.plan(&map, &req) {
+                    Ok(p) => {
+                        checked += 1;
+                        let turn = max_turn(&p.path);
+                        assert!(
+                            turn <= std::f64::consts::FRAC_PI_4 + 1e-9,
+                            "{what}: a turn of {turn} rad along {} points",
+                            p.path.len()
+                        );
+                        assert!(p.min_clearance > d, "{what}: clearance {}", p.min_clearance);
+                        assert_eq!(p.path[0], req.start, "{what}");
+                        assert_eq!(*p.path.last().unwrap(), req.goal, "{what}");
+                    }
+                    Err(PlanError::TooClose { .. }) if d > 0.0 => {}
+                    // A corridor may be too narrow to turn round within π/4.
+                    Err(PlanError::Unreachable { .. }) => {}
+                    Err(e) => panic!("{what}: {e}"),
+                }
+            }
+        }
+    }
+    checked
+}
+
+#[test]
+fn improved_plans_keep_the_turn_limit_and_clearance_on_sampled_movingai_scenarios() {
+    let checked = improved_invariants(97);
+    assert!(checked > 200, "only {checked} plans checked");
+}
+
+#[test]
+fn smoothing_does_not_cut_a_loop_the_turn_limit_needs() {
+    // Found by the sweep above: the turn-limited search circles once to
+    // turn round, and smoothing used to cut that loop (a zero-length
+    // shortcut passed the turn checks), leaving a 90° turn.
+    let m = data_dir().join("8room_000.map");
+    let map = ProcessedMap::from_grid(
+        "8room",
+        parse_map(&std::fs::read_to_string(m).unwrap()).unwrap(),
+    );
+    let mut req = PlanRequest::new(
+        Coord::new(63.5, 261.5),
+        Coord::new(85.5, 294.5),
+        Algorithm::Improved,
+    );
+    req.safety_distance = 0.0;
+    let p = Planner::new().plan(&map, &req).unwrap();
+    let turn = max_turn(&p.path);
+    assert!(turn <= std::f64::consts::FRAC_PI_4 + 1e-9, "turn {turn}");
+    assert!(p.max_turn_angle <= std::f64::consts::FRAC_PI_4 + 1e-9);
 }
 
 #[test]
