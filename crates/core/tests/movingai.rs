@@ -7,10 +7,12 @@
 //! The data folder is `$SKYPLAN_MOVINGAI_DIR`, else `../shared/data/movingai`
 //! beside the repository. A missing folder fails the test.
 
+use skyplan_core::grid::Cell;
 use skyplan_core::map::Coord;
 use skyplan_core::movingai::{parse_map, parse_scen, Scenario};
 use skyplan_core::plan::{Algorithm, PlanError, PlanRequest, Planner};
 use skyplan_core::preprocess::ProcessedMap;
+use skyplan_core::smooth::turn_angle;
 use std::path::{Path, PathBuf};
 
 fn data_dir() -> PathBuf {
@@ -85,8 +87,12 @@ fn run(map_path: &Path, scen_path: &Path, stride: usize) -> Outcome {
     out
 }
 
+/// The centre of a Moving AI cell in map coordinates (resolution 1, origin 0).
+fn centre(c: Cell) -> Coord {
+    Coord::new(c.i as f64 + 0.5, c.j as f64 + 0.5)
+}
+
 fn check(planner: &mut Planner, map: &ProcessedMap, s: &Scenario) -> Result<(), String> {
-    let centre = |c: skyplan_core::grid::Cell| Coord::new(c.i as f64 + 0.5, c.j as f64 + 0.5);
     let mut req = PlanRequest::new(centre(s.start), centre(s.goal), Algorithm::Standard);
     req.safety_distance = 0.0;
     req.max_turn_angle = None;
@@ -133,17 +139,10 @@ fn standard_astar_matches_all_movingai_optima() {
     run_all(1);
 }
 
-/// The largest turn along `path`, computed here (not the planner's figure).
+/// The largest turn along the returned `path` (not the planner's figure).
 fn max_turn(path: &[Coord]) -> f64 {
     path.windows(3)
-        .map(|w| {
-            let (ux, uy) = (w[1].x() - w[0].x(), w[1].y() - w[0].y());
-            let (vx, vy) = (w[2].x() - w[1].x(), w[2].y() - w[1].y());
-            if (ux == 0.0 && uy == 0.0) || (vx == 0.0 && vy == 0.0) {
-                return 0.0;
-            }
-            (ux * vy - uy * vx).abs().atan2(ux * vx + uy * vy)
-        })
+        .map(|w| turn_angle(w[0].to_point(), w[1].to_point(), w[2].to_point()))
         .fold(0.0, f64::max)
 }
 
@@ -162,8 +161,6 @@ fn improved_invariants(stride: usize) -> usize {
         let scens = parse_scen(&std::fs::read_to_string(&s).unwrap()).unwrap();
         let mut planner = Planner::new();
         for sc in scens.iter().step_by(stride) {
-            let centre =
-                |c: skyplan_core::grid::Cell| Coord::new(c.i as f64 + 0.5, c.j as f64 + 0.5);
             for d in [0.8, 0.0] {
                 let mut req =
                     PlanRequest::new(centre(sc.start), centre(sc.goal), Algorithm::Improved);
